@@ -1,0 +1,1 @@
+//! Plant models (placeholder while being written).

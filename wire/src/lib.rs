@@ -1,0 +1,26 @@
+//! Contracts between the programs of the PDP toolkit.
+//!
+//! For now: the schemas of plant files (`plants/*.toml`) and controller files
+//! (`controllers/*.toml`), parsed strictly (`deny_unknown_fields`) and
+//! validated, so that a typo or an inconsistent matrix is reported with the
+//! file and the field instead of being silently defaulted.
+//!
+//! ```
+//! let plant = wire::PlantFile::from_toml_str(
+//!     "inline.toml",
+//!     "[linear]\nmass = [[1.0]]\nstiffness = [[-2.0]]\ninput = [[1.0]]\n",
+//! ).unwrap();
+//! assert_eq!(plant.dof(), 1);
+//! ```
+
+mod controller_file;
+mod error;
+mod matrix;
+mod plant_file;
+
+pub use controller_file::{ControllerFile, LqrLaw, PdpLaw};
+pub use error::FileError;
+pub use matrix::Matrix;
+pub use plant_file::{
+    DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, TwoLinkParams,
+};
