@@ -1,0 +1,117 @@
+//! Chebyshev collocation of the infinitesimal generator of a DDE (the
+//! TRACE-DDE discretization of Breda, Maset and Vermiglio).
+//!
+//! The state is the history segment `phi` on `[-tau_max, 0]`, sampled at the
+//! `N + 1` Chebyshev extremal nodes `theta_j = tau_max (cos(j pi / N) - 1) / 2`
+//! (`theta_0 = 0`, `theta_N = -tau_max`). The generator acts as `phi'` at the
+//! nodes `j >= 1`; at `theta = 0` it applies the equation itself,
+//! `A0 phi(0) + sum_k A_k phi(-tau_k)`, with `phi(-tau_k)` interpolated. Its
+//! eigenvalues converge spectrally to the characteristic roots of smallest
+//! modulus.
+
+use nalgebra::DMatrix;
+
+use super::dde::{C64, Dde};
+
+/// Chebyshev extremal nodes on `[-1, 1]`, `x_j = cos(j pi / N)`.
+pub(crate) fn nodes(n: usize) -> Vec<f64> {
+    (0..=n).map(|j| (j as f64 * std::f64::consts::PI / n as f64).cos()).collect()
+}
+
+/// The Chebyshev differentiation matrix on the nodes `x` (Trefethen,
+/// *Spectral Methods in MATLAB*, ch. 6), with the diagonal from the
+/// negative-sum identity for accuracy.
+pub(crate) fn differentiation(x: &[f64]) -> DMatrix<f64> {
+    let n = x.len() - 1;
+    let c = |j: usize| if j == 0 || j == n { 2.0 } else { 1.0 };
+    let sign = |k: usize| if k % 2 == 0 { 1.0 } else { -1.0 };
+    let mut d = DMatrix::zeros(n + 1, n + 1);
+    for i in 0..=n {
+        for j in 0..=n {
+            if i != j {
+                d[(i, j)] = c(i) / c(j) * sign(i + j) / (x[i] - x[j]);
+            }
+        }
+        d[(i, i)] = -(0..=n).filter(|&j| j != i).map(|j| d[(i, j)]).sum::<f64>();
+    }
+    d
+}
+
+/// Barycentric Lagrange weights of the Chebyshev extremal nodes at the point
+/// `t` in `[-1, 1]`: `p(t) = sum_j w_j p(x_j)` for every polynomial of degree `N`.
+fn interpolation_row(x: &[f64], t: f64) -> Vec<f64> {
+    let n = x.len() - 1;
+    if let Some(j) = x.iter().position(|&xj| (xj - t).abs() < 1e-15) {
+        let mut row = vec![0.0; n + 1];
+        row[j] = 1.0;
+        return row;
+    }
+    let weight =
+        |j: usize| (if j % 2 == 0 { 1.0 } else { -1.0 }) * if j == 0 || j == n { 0.5 } else { 1.0 };
+    let terms: Vec<f64> = (0..=n).map(|j| weight(j) / (t - x[j])).collect();
+    let total: f64 = terms.iter().sum();
+    terms.iter().map(|v| v / total).collect()
+}
+
+/// The collocation matrix `A_N` of size `d (N + 1)`.
+pub fn generator_matrix(dde: &Dde, n: usize) -> DMatrix<f64> {
+    let d = dde.dim();
+    let tau = dde.tau_max();
+    let x = nodes(n);
+    let diff = differentiation(&x) * (2.0 / tau);
+    let mut a = DMatrix::zeros(d * (n + 1), d * (n + 1));
+    a.view_mut((0, 0), (d, d)).copy_from(&dde.a0);
+    for (tau_k, a_k) in &dde.delayed {
+        let row = interpolation_row(&x, 2.0 * (-tau_k) / tau + 1.0);
+        for (j, w) in row.iter().enumerate().filter(|(_, w)| **w != 0.0) {
+            let mut block = a.view_mut((0, d * j), (d, d));
+            block += a_k * *w;
+        }
+    }
+    for i in 1..=n {
+        for j in 0..=n {
+            for r in 0..d {
+                a[(d * i + r, d * j + r)] = diff[(i, j)];
+            }
+        }
+    }
+    a
+}
+
+/// Eigenvalues of the collocation matrix with `N` intervals (for an ODE, of
+/// `A0 + sum_k A_k`). `None` if the QR iteration does not converge.
+pub fn approximate_roots(dde: &Dde, n: usize) -> Option<Vec<C64>> {
+    let a = if dde.tau_max() == 0.0 {
+        dde.delayed.iter().fold(dde.a0.clone(), |acc, (_, a)| acc + a)
+    } else {
+        generator_matrix(dde, n)
+    };
+    let size = a.nrows();
+    let schur = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 1000 * size.max(10))?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn differentiation_is_exact_on_polynomials() {
+        let x = nodes(8);
+        let d = differentiation(&x);
+        let p: Vec<f64> = x.iter().map(|t| t.powi(5) - 2.0 * t * t).collect();
+        for (i, t) in x.iter().enumerate() {
+            let dp: f64 = (0..x.len()).map(|j| d[(i, j)] * p[j]).sum();
+            assert!((dp - (5.0 * t.powi(4) - 4.0 * t)).abs() < 1e-11, "{dp}");
+        }
+    }
+
+    #[test]
+    fn interpolation_is_exact_on_polynomials() {
+        let x = nodes(6);
+        let row = interpolation_row(&x, 0.3);
+        let v: f64 = row.iter().zip(&x).map(|(w, t)| w * t.powi(6)).sum();
+        assert!((v - 0.3_f64.powi(6)).abs() < 1e-14);
+    }
+}
+

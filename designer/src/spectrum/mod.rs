@@ -1,0 +1,216 @@
+//! The spectrum engine: characteristic roots of linear retarded DDEs.
+//!
+//! Roots to the right of a vertical line are found in three stages:
+//! 1. Chebyshev collocation of the infinitesimal generator ([`collocation`])
+//!    gives approximations; its size is chosen so that its accurate part
+//!    covers the disc that must hold every root right of the line
+//!    ([`Dde::root_radius`]), and is enlarged until two sizes agree.
+//! 2. Each approximation is refined by Newton's method on the exact
+//!    characteristic matrix, and kept only if the relative residual
+//!    `sigma_min(Delta(s))` is tiny: spurious eigenvalues of the
+//!    discretization (reference oracle O8) never reach the output.
+//! 3. The refined roots are grouped and counted by the argument principle on
+//!    a small circle around each, which gives exact multiplicities and, for a
+//!    multiple root, its position to full accuracy (the mean of the roots in
+//!    the circle), where Newton alone stalls at `eps^(1/m)`.
+
+pub mod collocation;
+mod dde;
+mod refine;
+
+pub use dde::{C64, Dde};
+
+/// A characteristic root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Root {
+    /// The root s.
+    pub s: C64,
+    /// Its algebraic multiplicity.
+    pub multiplicity: usize,
+    /// Relative residual `sigma_min(Delta(s))` over the size of its terms, at the reported s.
+    pub residual: f64,
+}
+
+/// The characteristic roots with real part `>= right_of`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spectrum {
+    /// The roots, rightmost first (then by descending imaginary part).
+    pub roots: Vec<Root>,
+    /// The line: every root with real part `>= right_of` is listed.
+    pub right_of: f64,
+    /// Collocation intervals N of the final discretization (0 for an ODE).
+    pub nodes: usize,
+    /// Size of the final collocation matrix.
+    pub matrix_size: usize,
+    /// False when the size limit stopped the enlargement before two sizes
+    /// agreed: the list may then be incomplete.
+    pub resolved: bool,
+}
+
+impl Spectrum {
+    /// The largest real part of any listed root (`-inf` when none).
+    pub fn abscissa(&self) -> f64 {
+        self.roots.first().map_or(f64::NEG_INFINITY, |r| r.s.re)
+    }
+
+    /// Number of roots with real part `> threshold`, with multiplicity.
+    pub fn count_right_of(&self, threshold: f64) -> usize {
+        self.roots.iter().filter(|r| r.s.re > threshold).map(|r| r.multiplicity).sum()
+    }
+}
+
+/// Limits of the engine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectrumOptions {
+    /// Largest collocation matrix to build.
+    pub max_matrix_size: usize,
+    /// Fewest collocation intervals.
+    pub min_nodes: usize,
+}
+
+impl Default for SpectrumOptions {
+    fn default() -> Self {
+        Self { max_matrix_size: 2000, min_nodes: 12 }
+    }
+}
+
+/// Why no spectrum could be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpectrumError {
+    /// A matrix entry or delay is not finite, or a delay is negative.
+    #[error("the delay equation has a non-finite entry or a negative delay")]
+    BadInput,
+    /// The eigenvalue iteration of the collocation matrix did not converge.
+    #[error("the eigenvalue iteration did not converge (collocation size {0})")]
+    NoConvergence(usize),
+}
+
+/// Every characteristic root of `dde` with real part `>= right_of`.
+pub fn roots_right_of(
+    dde: &Dde,
+    right_of: f64,
+    options: &SpectrumOptions,
+) -> Result<Spectrum, SpectrumError> {
+    check(dde)?;
+    let d = dde.dim();
+    let tau = dde.tau_max();
+    if tau == 0.0 {
+        let roots = roots_at(dde, 0, right_of)?;
+        return Ok(Spectrum { roots, right_of, nodes: 0, matrix_size: d, resolved: true });
+    }
+    let cap = (options.max_matrix_size / d).saturating_sub(1).max(options.min_nodes);
+    let radius = dde.root_radius(right_of);
+    let cover = (1.2 * radius * tau).ceil();
+    let mut n = if cover.is_finite() { (cover as usize).saturating_add(options.min_nodes) } else { cap };
+    n = n.min(cap);
+    let mut previous = roots_at(dde, n, right_of)?;
+    loop {
+        let next_n = (n + n / 2).min(cap);
+        if next_n == n {
+            return Ok(spectrum(previous, right_of, n, d, false));
+        }
+        let next = roots_at(dde, next_n, right_of)?;
+        if same_roots(&previous, &next) {
+            return Ok(spectrum(next, right_of, next_n, d, true));
+        }
+        (previous, n) = (next, next_n);
+    }
+}
+
+/// The rightmost characteristic roots: every root with real part at least
+/// `abscissa - window`.
+pub fn rightmost(dde: &Dde, window: f64, options: &SpectrumOptions) -> Result<Spectrum, SpectrumError> {
+    check(dde)?;
+    let d = dde.dim();
+    let n = if dde.tau_max() == 0.0 {
+        0
+    } else {
+        let cover = (1.2 * dde.root_radius(0.0) * dde.tau_max()).ceil() as usize;
+        (cover + options.min_nodes).min((options.max_matrix_size / d).saturating_sub(1))
+    };
+    let mut approx = collocation::approximate_roots(dde, n).ok_or(SpectrumError::NoConvergence(n))?;
+    approx.sort_by(|a, b| b.re.total_cmp(&a.re));
+    let estimate = approx
+        .iter()
+        .take(64)
+        .filter_map(|&mu| refine::newton(dde, mu).filter(|s| refine::residual(dde, *s) < 1e-9))
+        .map(|s| s.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let estimate = if estimate.is_finite() { estimate } else { approx.first().map_or(0.0, |s| s.re) };
+    roots_right_of(dde, estimate - window.max(1e-9 * (1.0 + estimate.abs())), options)
+}
+
+fn check(dde: &Dde) -> Result<(), SpectrumError> {
+    let finite = |m: &nalgebra::DMatrix<f64>| m.iter().all(|v| v.is_finite());
+    let ok = finite(&dde.a0)
+        && dde.delayed.iter().all(|(t, a)| t.is_finite() && *t >= 0.0 && finite(a) && a.shape() == dde.a0.shape());
+    ok.then_some(()).ok_or(SpectrumError::BadInput)
+}
+
+fn spectrum(roots: Vec<Root>, right_of: f64, n: usize, d: usize, resolved: bool) -> Spectrum {
+    Spectrum { roots, right_of, nodes: n, matrix_size: d * (n + 1), resolved }
+}
+
+fn same_roots(a: &[Root], b: &[Root]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x.multiplicity == y.multiplicity && (x.s - y.s).norm() <= 1e-7 * (1.0 + x.s.norm())
+        })
+}
+
+/// Roots right of the line from one collocation size: refine, group, count.
+fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumError> {
+    let approx = collocation::approximate_roots(dde, n).ok_or(SpectrumError::NoConvergence(n))?;
+    let radius = 2.0 * dde.root_radius(right_of) + 1.0;
+    let margin = 0.1 * (1.0 + right_of.abs());
+    let mut refined: Vec<C64> = approx
+        .iter()
+        .filter(|mu| mu.re >= right_of - margin && mu.norm() <= radius)
+        .filter_map(|&mu| refine::newton(dde, mu))
+        .filter(|s| s.re >= right_of - 1e-6 * (1.0 + s.norm()) && refine::residual(dde, *s) < 1e-9)
+        .collect();
+    refined.sort_by(|a, b| b.re.total_cmp(&a.re));
+    let groups = group(&refined);
+    let mut roots = Vec::with_capacity(groups.len());
+    for (i, &center) in groups.iter().enumerate() {
+        let scale = 1.0 + center.norm();
+        let nearest = groups
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, g)| (g - center).norm())
+            .chain(approx.iter().map(|mu| (mu - center).norm()).filter(|&r| r > 1e-3 * scale))
+            .fold(f64::INFINITY, f64::min);
+        let r = (0.4 * nearest).clamp(2e-4 * scale, 0.05 * scale);
+        let counted = refine::count_in_circle(dde, center, r, 64)
+            .filter(|(c, _)| (c - c.round()).abs() < 0.05)
+            .or_else(|| refine::count_in_circle(dde, center, 0.5 * r, 256));
+        let Some((count, mean)) = counted else { continue };
+        let multiplicity = count.round().max(0.0) as usize;
+        if multiplicity == 0 {
+            continue;
+        }
+        let s = if multiplicity > 1 { mean } else { center };
+        if s.re >= right_of {
+            roots.push(Root { s, multiplicity, residual: refine::residual(dde, s) });
+        }
+    }
+    roots.sort_by(|a, b| b.s.re.total_cmp(&a.s.re).then(b.s.im.total_cmp(&a.s.im)));
+    Ok(roots)
+}
+
+/// Groups refined iterates that landed on the same root (within `1e-4` relative,
+/// the scatter Newton leaves around a triple root), returning group means.
+fn group(points: &[C64]) -> Vec<C64> {
+    let mut groups: Vec<(C64, usize)> = Vec::new();
+    for &p in points {
+        match groups.iter_mut().find(|(g, k)| (*g / *k as f64 - p).norm() <= 1e-4 * (1.0 + p.norm())) {
+            Some((g, k)) => {
+                *g += p;
+                *k += 1;
+            }
+            None => groups.push((p, 1)),
+        }
+    }
+    groups.into_iter().map(|(g, k)| g / k as f64).collect()
+}

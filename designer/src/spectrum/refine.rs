@@ -1,0 +1,76 @@
+//! Refinement of approximate characteristic roots on the exact
+//! characteristic matrix: Newton's method on `det Delta(s)`, a residual
+//! filter, and multiplicities by the argument principle.
+
+use super::dde::{C64, Dde};
+
+/// `d/ds log det Delta(s) = tr(Delta(s)^-1 Delta'(s))`, or `None` where
+/// `Delta(s)` is numerically singular.
+pub(crate) fn log_derivative(dde: &Dde, s: C64) -> Option<C64> {
+    let (delta, slope) = dde.characteristic(s);
+    let x = delta.lu().solve(&slope)?;
+    let t = x.trace();
+    (t.re.is_finite() && t.im.is_finite()).then_some(t)
+}
+
+/// Newton's method on `det Delta(s) = 0` from `s0`: `s <- s - 1 / tr(Delta^-1 Delta')`.
+///
+/// Converges quadratically to simple roots and linearly to multiple ones;
+/// returns the last iterate if the step fell below `1e-7 (1 + |s|)`.
+pub(crate) fn newton(dde: &Dde, s0: C64) -> Option<C64> {
+    let mut s = s0;
+    let mut last_step = f64::INFINITY;
+    for _ in 0..100 {
+        let Some(t) = log_derivative(dde, s) else { return Some(s) };
+        let mut step = t.inv();
+        // A step far larger than the distance scale means the iterate left
+        // the basin: damp it so Newton cannot jump to an unrelated root.
+        let limit = 0.5 * (1.0 + s.norm());
+        if step.norm() > limit {
+            step *= limit / step.norm();
+        }
+        s -= step;
+        last_step = step.norm();
+        if last_step <= 1e-14 * (1.0 + s.norm()) {
+            return Some(s);
+        }
+    }
+    (last_step <= 1e-7 * (1.0 + s.norm())).then_some(s)
+}
+
+/// Relative residual: `sigma_min(Delta(s))` over the size of the terms of
+/// `Delta(s)`, `|s| + |A0| + sum_k |A_k| |e^{-s tau_k}|` (spectral norms).
+pub(crate) fn residual(dde: &Dde, s: C64) -> f64 {
+    let (delta, _) = dde.characteristic(s);
+    let norm = |m: &nalgebra::DMatrix<f64>| m.clone().svd(false, false).singular_values.max();
+    let terms = dde
+        .delayed
+        .iter()
+        .fold(s.norm() + norm(&dde.a0), |acc, (tau, a)| acc + norm(a) * (-s.re * tau).exp());
+    delta.svd(false, false).singular_values.min() / terms.max(f64::MIN_POSITIVE)
+}
+
+/// The number of roots inside the circle `|s - center| < radius`, counted
+/// with multiplicity, and their mean, by the argument principle
+/// `(1 / 2 pi i) \oint s^k Delta'/Delta ds`, with the trapezoidal rule on
+/// `points` nodes (geometrically convergent for analytic integrands).
+pub(crate) fn count_in_circle(
+    dde: &Dde,
+    center: C64,
+    radius: f64,
+    points: usize,
+) -> Option<(f64, C64)> {
+    let mut count = C64::new(0.0, 0.0);
+    let mut first_moment = C64::new(0.0, 0.0);
+    for k in 0..points {
+        let phi = 2.0 * std::f64::consts::PI * k as f64 / points as f64;
+        let arm = C64::from_polar(radius, phi);
+        let s = center + arm;
+        let g = log_derivative(dde, s)? * arm / points as f64;
+        count += g;
+        first_moment += g * s;
+    }
+    (count.im.abs() < 1e-6 * count.norm().max(1.0)).then_some(())?;
+    let mean = if count.re.abs() > 0.5 { first_moment / count.re } else { center };
+    Some((count.re, mean))
+}
