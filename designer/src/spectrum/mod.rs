@@ -133,11 +133,21 @@ pub fn rightmost(dde: &Dde, window: f64, options: &SpectrumOptions) -> Result<Sp
     let estimate = approx
         .iter()
         .take(64)
-        .filter_map(|&mu| refine::newton(dde, mu).filter(|s| refine::residual(dde, *s) < 1e-9))
+        .map(|&mu| refine::newton(dde, mu).0)
+        .filter(|s| refine::residual(dde, *s) < 1e-6)
         .map(|s| s.re)
         .fold(f64::NEG_INFINITY, f64::max);
     let estimate = if estimate.is_finite() { estimate } else { approx.first().map_or(0.0, |s| s.re) };
-    roots_right_of(dde, estimate - window.max(1e-9 * (1.0 + estimate.abs())), options)
+    // The estimate may be a stalled Newton iterate near a multiple root, off
+    // by far more than a simple root would be: search a wider strip, then trim.
+    let line = estimate - window - 0.05 * (1.0 + estimate.abs());
+    let mut spectrum = roots_right_of(dde, line, options)?;
+    let abscissa = spectrum.abscissa();
+    if abscissa.is_finite() {
+        spectrum.right_of = abscissa - window;
+        spectrum.roots.retain(|r| r.s.re >= abscissa - window);
+    }
+    Ok(spectrum)
 }
 
 fn check(dde: &Dde) -> Result<(), SpectrumError> {
@@ -151,10 +161,14 @@ fn spectrum(roots: Vec<Root>, right_of: f64, n: usize, d: usize, resolved: bool)
     Spectrum { roots, right_of, nodes: n, matrix_size: d * (n + 1), resolved }
 }
 
+/// The same roots with the same multiplicities, in any order (conjugate
+/// pairs share a real part up to rounding, so sorted order is not stable).
 fn same_roots(a: &[Root], b: &[Root]) -> bool {
     a.len() == b.len()
-        && a.iter().zip(b).all(|(x, y)| {
-            x.multiplicity == y.multiplicity && (x.s - y.s).norm() <= 1e-7 * (1.0 + x.s.norm())
+        && a.iter().all(|x| {
+            b.iter().any(|y| {
+                x.multiplicity == y.multiplicity && (x.s - y.s).norm() <= 1e-7 * (1.0 + x.s.norm())
+            })
         })
 }
 
@@ -163,48 +177,65 @@ fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumErr
     let approx = collocation::approximate_roots(dde, n).ok_or(SpectrumError::NoConvergence(n))?;
     let radius = 2.0 * dde.root_radius(right_of) + 1.0;
     let margin = 0.1 * (1.0 + right_of.abs());
+    // Newton from every approximation in the region; unconverged iterates are
+    // kept (a multiple root stalls Newton), and the argument principle below
+    // decides what is a root.
     let mut refined: Vec<C64> = approx
         .iter()
         .filter(|mu| mu.re >= right_of - margin && mu.norm() <= radius)
-        .filter_map(|&mu| refine::newton(dde, mu))
-        .filter(|s| s.re >= right_of - 1e-6 * (1.0 + s.norm()) && refine::residual(dde, *s) < 1e-9)
+        .map(|&mu| refine::newton(dde, mu).0)
+        .filter(|s| s.re >= right_of - 1e-3 * (1.0 + s.norm()))
         .collect();
     refined.sort_by(|a, b| b.re.total_cmp(&a.re));
     let groups = group(&refined);
     let mut roots = Vec::with_capacity(groups.len());
+    let mut circles: Vec<(C64, f64)> = Vec::new();
     for (i, &center) in groups.iter().enumerate() {
+        // Iterates stalled around one multiple root can form several groups:
+        // the first circle counted them all.
+        if circles.iter().any(|(c, r)| (center - c).norm() < *r) {
+            continue;
+        }
         let scale = 1.0 + center.norm();
         let nearest = groups
             .iter()
             .enumerate()
             .filter(|(j, _)| *j != i)
             .map(|(_, g)| (g - center).norm())
-            .chain(approx.iter().map(|mu| (mu - center).norm()).filter(|&r| r > 1e-3 * scale))
+            .chain(approx.iter().map(|mu| (mu - center).norm()).filter(|&r| r > GROUP * 3.0 * scale))
             .fold(f64::INFINITY, f64::min);
-        let r = (0.4 * nearest).clamp(2e-4 * scale, 0.05 * scale);
+        let r = (0.4 * nearest).clamp(GROUP * 2.0 * scale, 0.05 * scale);
         let counted = refine::count_in_circle(dde, center, r, 64)
             .filter(|(c, _)| (c - c.round()).abs() < 0.05)
             .or_else(|| refine::count_in_circle(dde, center, 0.5 * r, 256));
         let Some((count, mean)) = counted else { continue };
+        circles.push((center, r));
         let multiplicity = count.round().max(0.0) as usize;
         if multiplicity == 0 {
             continue;
         }
-        let s = if multiplicity > 1 { mean } else { center };
-        if s.re >= right_of {
-            roots.push(Root { s, multiplicity, residual: refine::residual(dde, s) });
+        // A simple root: Newton once more from the mean; a multiple one: the
+        // mean of the cluster, exact where Newton stalls.
+        let s = if multiplicity == 1 { refine::newton(dde, mean).0 } else { mean };
+        let residual = refine::residual(dde, s);
+        if s.re >= right_of && residual < 1e-6 {
+            roots.push(Root { s, multiplicity, residual });
         }
     }
     roots.sort_by(|a, b| b.s.re.total_cmp(&a.s.re).then(b.s.im.total_cmp(&a.s.im)));
     Ok(roots)
 }
 
-/// Groups refined iterates that landed on the same root (within `1e-4` relative,
-/// the scatter Newton leaves around a triple root), returning group means.
+/// Relative radius within which refined iterates count as one root: wider
+/// than the `eps^(1/m)` scatter Newton leaves around a root of multiplicity
+/// up to about 6.
+const GROUP: f64 = 1e-3;
+
+/// Groups refined iterates that landed on the same root, returning group means.
 fn group(points: &[C64]) -> Vec<C64> {
     let mut groups: Vec<(C64, usize)> = Vec::new();
     for &p in points {
-        match groups.iter_mut().find(|(g, k)| (*g / *k as f64 - p).norm() <= 1e-4 * (1.0 + p.norm())) {
+        match groups.iter_mut().find(|(g, k)| (*g / *k as f64 - p).norm() <= GROUP * (1.0 + p.norm())) {
             Some((g, k)) => {
                 *g += p;
                 *k += 1;

@@ -15,13 +15,14 @@ pub(crate) fn log_derivative(dde: &Dde, s: C64) -> Option<C64> {
 
 /// Newton's method on `det Delta(s) = 0` from `s0`: `s <- s - 1 / tr(Delta^-1 Delta')`.
 ///
-/// Converges quadratically to simple roots and linearly to multiple ones;
-/// returns the last iterate if the step fell below `1e-7 (1 + |s|)`.
-pub(crate) fn newton(dde: &Dde, s0: C64) -> Option<C64> {
+/// Converges quadratically to simple roots, and linearly to multiple ones
+/// down to a floor of about `eps^(1/m)`. Returns the last iterate and whether
+/// the step fell below `1e-13 (1 + |s|)`; an unconverged iterate is still a
+/// good place to look for a multiple root (see [`count_in_circle`]).
+pub(crate) fn newton(dde: &Dde, s0: C64) -> (C64, bool) {
     let mut s = s0;
-    let mut last_step = f64::INFINITY;
-    for _ in 0..100 {
-        let Some(t) = log_derivative(dde, s) else { return Some(s) };
+    for _ in 0..60 {
+        let Some(t) = log_derivative(dde, s) else { return (s, true) };
         let mut step = t.inv();
         // A step far larger than the distance scale means the iterate left
         // the basin: damp it so Newton cannot jump to an unrelated root.
@@ -30,12 +31,11 @@ pub(crate) fn newton(dde: &Dde, s0: C64) -> Option<C64> {
             step *= limit / step.norm();
         }
         s -= step;
-        last_step = step.norm();
-        if last_step <= 1e-14 * (1.0 + s.norm()) {
-            return Some(s);
+        if step.norm() <= 1e-13 * (1.0 + s.norm()) {
+            return (s, true);
         }
     }
-    (last_step <= 1e-7 * (1.0 + s.norm())).then_some(s)
+    (s, false)
 }
 
 /// Relative residual: `sigma_min(Delta(s))` over the size of the terms of
