@@ -14,3 +14,10 @@
 //! ```
 
 pub mod spectrum;
+pub mod care;
+pub mod lyapunov;
+pub mod plot;
+pub mod closed_loop;
+pub mod modal;
+pub mod mode;
+pub mod fully;
