@@ -148,7 +148,7 @@ pub fn design_fully(
             tau,
         };
         let abscissa = equation.rightmost(0.0, options)?.abscissa();
-        let stable = equation.unstable_roots(options)?.roots.is_empty();
+        let stable = equation.unstable_roots(options)?.unstable_count() == 0;
         modes.push(ModeDesign { equation, stable, lemma1_stable: equation.lemma1_stable(), abscissa });
     }
     let physical = |g: &[f64]| {

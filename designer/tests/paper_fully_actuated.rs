@@ -93,7 +93,7 @@ fn lemma1_agrees_with_the_root_count_on_random_modes() {
         let lemma = e.lemma1_stable().unwrap();
         let spectrum = e.unstable_roots(&opts).unwrap();
         assert!(spectrum.resolved, "{e:?}: N = {}", spectrum.nodes);
-        assert_eq!(lemma, spectrum.roots.is_empty(), "{e:?}: {:?}", spectrum.roots);
+        assert_eq!(lemma, spectrum.unstable_count() == 0, "{e:?}: {:?}", spectrum.roots);
         stable += usize::from(lemma);
         total += 1;
     }

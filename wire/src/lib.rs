@@ -22,5 +22,6 @@ pub use controller_file::{ControllerFile, LqrLaw, PdpLaw};
 pub use error::FileError;
 pub use matrix::Matrix;
 pub use plant_file::{
-    DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, TwoLinkParams,
+    DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign,
+    TwoLinkParams,
 };

@@ -27,6 +27,26 @@ pub struct PlantFile {
     pub model: Option<ModelSpec>,
     /// A linear plant given by its matrices.
     pub linear: Option<LinearPlantSpec>,
+    /// A published design for this plant, printed beside the designer's own
+    /// for comparison.
+    pub published: Option<PublishedDesign>,
+}
+
+/// A design published for a plant (for instance the paper's), in the
+/// convention of the section it comes from.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PublishedDesign {
+    /// Where it is published (e.g. "Liu & Hu 2008, Eq. (51)").
+    pub source: String,
+    /// The delay tau, s.
+    pub tau: f64,
+    /// §3.1: modal position gains kp_j (`v_j = kp_j y_j + kdp_j y_j(t - tau)`).
+    pub modal_kp: Option<Vec<f64>>,
+    /// §3.1: modal delayed position gains kdp_j.
+    pub modal_kdp: Option<Vec<f64>>,
+    /// §3.2: the delayed gain Kdp (one input), `u = -Kp q - Kdp [q - q(t - tau)]`.
+    pub kdp: Option<Vec<f64>>,
 }
 
 /// The paper's mechanisms (their physical parameters are Table 1's).
@@ -144,11 +164,32 @@ impl PlantFile {
                 "file",
                 "has neither [model] nor [linear]; give exactly one",
             )),
-            (Some(ModelSpec::Manipulator(p) | ModelSpec::DipCart(p)), None) => {
-                p.validate(path)
-            }
+            (Some(ModelSpec::Manipulator(p) | ModelSpec::DipCart(p)), None) => p.validate(path),
             (None, Some(l)) => l.validate(path),
+        }?;
+        if let Some(p) = &self.published {
+            p.validate(path, self.dof())?;
         }
+        Ok(())
+    }
+}
+
+impl PublishedDesign {
+    fn validate(&self, path: &Path, dof: usize) -> Result<(), FileError> {
+        if !(self.tau.is_finite() && self.tau > 0.0) {
+            return Err(FileError::new(path, "published.tau", format!("must be a finite delay > 0, got {}", self.tau)));
+        }
+        for (name, v) in [("modal_kp", &self.modal_kp), ("modal_kdp", &self.modal_kdp), ("kdp", &self.kdp)] {
+            if let Some(v) = v {
+                if v.len() != dof {
+                    return Err(FileError::new(path, format!("published.{name}"), format!("has {} values for {dof} coordinates", v.len())));
+                }
+                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                    return Err(FileError::new(path, format!("published.{name}"), format!("{x} is not a finite number")));
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -87,8 +87,13 @@ pub fn approximate_roots(dde: &Dde, n: usize) -> Option<Vec<C64>> {
         generator_matrix(dde, n)
     };
     let size = a.nrows();
-    let schur = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 1000 * size.max(10))?;
-    Some(schur.complex_eigenvalues().iter().copied().collect())
+    // The QR iteration occasionally stalls at the tightest deflation
+    // threshold; a slightly looser one costs nothing in accuracy here, since
+    // every eigenvalue is refined on the exact equation afterwards.
+    [f64::EPSILON, 1e-14, 1e-13, 1e-12].iter().find_map(|&eps| {
+        let schur = nalgebra::linalg::Schur::try_new(a.clone(), eps, 1000 * size.max(10))?;
+        Some(schur.complex_eigenvalues().iter().copied().collect())
+    })
 }
 
 #[cfg(test)]

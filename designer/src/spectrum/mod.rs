@@ -57,6 +57,17 @@ impl Spectrum {
     pub fn count_right_of(&self, threshold: f64) -> usize {
         self.roots.iter().filter(|r| r.s.re > threshold).map(|r| r.multiplicity).sum()
     }
+
+    /// Number of roots in the closed right half plane, with multiplicity: a
+    /// root on the imaginary axis (to a relative `1e-10`) counts, since it
+    /// rules out asymptotic stability.
+    pub fn unstable_count(&self) -> usize {
+        self.roots
+            .iter()
+            .filter(|r| r.s.re >= -ON_LINE * (1.0 + r.s.norm()))
+            .map(|r| r.multiplicity)
+            .sum()
+    }
 }
 
 /// Limits of the engine.
@@ -180,31 +191,34 @@ fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumErr
     // Newton from every approximation in the region; unconverged iterates are
     // kept (a multiple root stalls Newton), and the argument principle below
     // decides what is a root.
-    let mut refined: Vec<C64> = approx
+    let refined: Vec<(C64, bool)> = approx
         .iter()
         .filter(|mu| mu.re >= right_of - margin && mu.norm() <= radius)
-        .map(|&mu| refine::newton(dde, mu).0)
-        .filter(|s| s.re >= right_of - 1e-3 * (1.0 + s.norm()))
+        .map(|&mu| refine::newton(dde, mu))
+        .filter(|(s, _)| s.re >= right_of - 1e-3 * (1.0 + s.norm()))
         .collect();
-    refined.sort_by(|a, b| b.re.total_cmp(&a.re));
     let groups = group(&refined);
     let mut roots = Vec::with_capacity(groups.len());
     let mut circles: Vec<(C64, f64)> = Vec::new();
-    for (i, &center) in groups.iter().enumerate() {
+    for (i, &(center, converged)) in groups.iter().enumerate() {
         // Iterates stalled around one multiple root can form several groups:
         // the first circle counted them all.
         if circles.iter().any(|(c, r)| (center - c).norm() < *r) {
             continue;
         }
         let scale = 1.0 + center.norm();
+        // A converged simple root may have a distinct neighbour arbitrarily
+        // close; a stalled group spreads over about GROUP.
+        let own = if converged { 1e-6 } else { 3.0 * GROUP };
         let nearest = groups
             .iter()
             .enumerate()
             .filter(|(j, _)| *j != i)
-            .map(|(_, g)| (g - center).norm())
-            .chain(approx.iter().map(|mu| (mu - center).norm()).filter(|&r| r > GROUP * 3.0 * scale))
+            .map(|(_, g)| (g.0 - center).norm())
+            .chain(approx.iter().map(|mu| (mu - center).norm()).filter(|&r| r > own * scale))
             .fold(f64::INFINITY, f64::min);
-        let r = (0.4 * nearest).clamp(GROUP * 2.0 * scale, 0.05 * scale);
+        let floor = if converged { 1e-9 } else { 2.0 * GROUP };
+        let r = (0.4 * nearest).clamp(floor * scale, 0.05 * scale);
         let counted = refine::count_in_circle(dde, center, r, 64)
             .filter(|(c, _)| (c - c.round()).abs() < 0.05)
             .or_else(|| refine::count_in_circle(dde, center, 0.5 * r, 256));
@@ -218,30 +232,64 @@ fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumErr
         // mean of the cluster, exact where Newton stalls.
         let s = if multiplicity == 1 { refine::newton(dde, mean).0 } else { mean };
         let residual = refine::residual(dde, s);
-        if s.re >= right_of && residual < 1e-6 {
+        // Roots on the line (to rounding) are listed: they decide marginal cases.
+        if s.re >= right_of - ON_LINE * (1.0 + s.norm()) && residual < 1e-6 {
             roots.push(Root { s, multiplicity, residual });
         }
     }
+    conjugate_symmetric(&mut roots);
     roots.sort_by(|a, b| b.s.re.total_cmp(&a.s.re).then(b.s.im.total_cmp(&a.s.im)));
     Ok(roots)
 }
+
+/// Real equations have conjugate-symmetric spectra: give each pair one real
+/// part (so that sorting puts `+i` first) and real roots a zero imaginary part.
+fn conjugate_symmetric(roots: &mut [Root]) {
+    for i in 0..roots.len() {
+        let s = roots[i].s;
+        let tol = 1e-9 * (1.0 + s.norm());
+        if s.im.abs() <= tol {
+            roots[i].s.im = 0.0;
+        } else if s.im > 0.0
+            && let Some(j) = (0..roots.len()).find(|&j| (roots[j].s - s.conj()).norm() <= tol)
+        {
+            let re = 0.5 * (s.re + roots[j].s.re);
+            roots[i].s.re = re;
+            roots[j].s.re = re;
+        }
+    }
+}
+
+/// Relative distance within which a root counts as lying on a line.
+const ON_LINE: f64 = 1e-10;
 
 /// Relative radius within which refined iterates count as one root: wider
 /// than the `eps^(1/m)` scatter Newton leaves around a root of multiplicity
 /// up to about 6.
 const GROUP: f64 = 1e-3;
 
-/// Groups refined iterates that landed on the same root, returning group means.
-fn group(points: &[C64]) -> Vec<C64> {
-    let mut groups: Vec<(C64, usize)> = Vec::new();
-    for &p in points {
-        match groups.iter_mut().find(|(g, k)| (*g / *k as f64 - p).norm() <= GROUP * (1.0 + p.norm())) {
-            Some((g, k)) => {
+/// Groups Newton iterates that landed on the same root: converged ones
+/// (quadratic convergence, so distinct roots stay apart) when they agree to
+/// `1e-9` relative, stalled ones (around a multiple root) within `GROUP`.
+/// Returns group means, and whether the group holds converged iterates only,
+/// rightmost first.
+fn group(points: &[(C64, bool)]) -> Vec<(C64, bool)> {
+    let mut groups: Vec<(C64, usize, bool)> = Vec::new();
+    for &(p, converged) in points {
+        let near = |g: &C64, k: usize, c: bool| {
+            let radius = if converged && c { 1e-9 } else { GROUP };
+            (*g / k as f64 - p).norm() <= radius * (1.0 + p.norm())
+        };
+        match groups.iter_mut().find(|(g, k, c)| near(g, *k, *c)) {
+            Some((g, k, c)) => {
                 *g += p;
                 *k += 1;
+                *c &= converged;
             }
-            None => groups.push((p, 1)),
+            None => groups.push((p, 1, converged)),
         }
     }
-    groups.into_iter().map(|(g, k)| g / k as f64).collect()
+    let mut out: Vec<(C64, bool)> = groups.into_iter().map(|(g, k, c)| (g / k as f64, c)).collect();
+    out.sort_by(|a, b| b.0.re.total_cmp(&a.0.re));
+    out
 }

@@ -1,0 +1,61 @@
+//! `pdp-design`: design and analysis of position and delayed position (PDP)
+//! feedback after Liu & Hu (2008). See `pdp-design --help`.
+//!
+//! `main` parses the flags, runs one command and turns its error into one
+//! line and an exit status: 2 for bad input, 1 for a failed computation.
+
+mod args;
+mod chart;
+mod error;
+mod fully;
+mod inputs;
+mod linearize;
+mod mode;
+mod output;
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::args::{Cli, Command};
+use crate::error::CliError;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap's message, up to its usage block, as one line.
+            let text = e.to_string();
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+                .collect();
+            eprintln!("pdp-design: {} (see --help)", lines.join(" ").trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pdp-design: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<(), CliError> {
+    match &cli.command {
+        Command::Linearize(a) => linearize::run(a, cli.format),
+        Command::Fully(a) => fully::run(a, cli.format),
+        Command::Mode(a) => mode::run(a, cli.format),
+        Command::Chart(a) => chart::run(a, cli.format),
+        Command::Simulate(a) => simulate::run(a, cli.format),
+    }
+}

@@ -1,0 +1,51 @@
+//! Shared output helpers: matrices as rows, numbers for people, JSON.
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::error::CliError;
+
+/// A matrix as an array of rows (the files' and JSON's layout).
+pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    m.row_iter().map(|r| r.iter().copied().collect()).collect()
+}
+
+/// A matrix for people: one bracketed row per line, indented.
+pub fn matrix_text(name: &str, m: &DMatrix<f64>) -> String {
+    let cells: Vec<Vec<String>> = m.row_iter().map(|r| r.iter().map(|v| format!("{v:.6}")).collect()).collect();
+    let width = cells.iter().flatten().map(String::len).max().unwrap_or(0);
+    let mut out = format!("{name} =\n");
+    for row in cells {
+        let row: Vec<String> = row.iter().map(|c| format!("{c:>width$}")).collect();
+        out.push_str(&format!("    [{}]\n", row.join(", ")));
+    }
+    out
+}
+
+/// Prints a value as pretty JSON on stdout.
+pub fn print_json(value: &impl Serialize) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(CliError::failed)?;
+    println!("{text}");
+    Ok(())
+}
+
+/// A complex root for JSON.
+#[derive(Debug, Serialize)]
+pub struct RootJson {
+    pub re: f64,
+    pub im: f64,
+    pub multiplicity: usize,
+}
+
+impl From<&designer::spectrum::Root> for RootJson {
+    fn from(r: &designer::spectrum::Root) -> Self {
+        Self { re: r.s.re, im: r.s.im, multiplicity: r.multiplicity }
+    }
+}
+
+/// A root for people.
+pub fn root_text(r: &designer::spectrum::Root) -> String {
+    let sign = if r.s.im < 0.0 { '-' } else { '+' };
+    let m = if r.multiplicity > 1 { format!("  (multiplicity {})", r.multiplicity) } else { String::new() };
+    format!("{:>14.8} {sign} {:.8}i{m}", r.s.re, r.s.im.abs())
+}
