@@ -27,3 +27,4 @@ pub mod pade;
 pub mod chart;
 pub mod chart_svg;
 pub mod simulate;
+pub mod under;

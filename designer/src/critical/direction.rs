@@ -87,7 +87,7 @@ fn lemma2(
 /// A unit vector `v` with `a v ~ 0` for a numerically singular `a`, by two
 /// steps of inverse iteration from a fixed generic start (shifted by a
 /// rounding-sized multiple of the identity if `a` is exactly singular).
-fn null_vector(a: &DMatrix<C64>, scale: f64) -> Option<DVector<C64>> {
+pub(crate) fn null_vector(a: &DMatrix<C64>, scale: f64) -> Option<DVector<C64>> {
     let n = a.nrows();
     let lu = a.clone().lu();
     let shifted = (a + DMatrix::<C64>::identity(n, n) * C64::from(1e-14 * scale)).lu();

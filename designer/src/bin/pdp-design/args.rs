@@ -23,6 +23,8 @@ pub enum Format {
     Text,
     /// For machines.
     Json,
+    /// A table (`sweep` only).
+    Csv,
 }
 
 #[derive(Debug, Subcommand)]
@@ -37,6 +39,129 @@ pub enum Command {
     Chart(ChartArgs),
     /// Nonlinear check: the plant's nonlinear model under controller files.
     Simulate(SimulateArgs),
+    /// PDP design for an under-actuated plant: LQR-based position feedback,
+    /// eigenvalue sensitivities, critical delays, the delay (§3.2).
+    Under(UnderArgs),
+    /// The rightmost root as the delay varies (Fig. 6).
+    Sweep(SweepArgs),
+    /// The rightmost roots and verdict of any controller file on a plant.
+    Roots(RootsArgs),
+    /// The feasible region of Eq. (36) on the (kdp1, kdp2) plane (Fig. 5).
+    Region(RegionArgs),
+    /// The LQR baseline controller (Eq. 57), u = -K [q; q'].
+    Lqr(LqrArgs),
+}
+
+/// Step 1's weights: Q = q I (or diag of 2n values), R = r I (or diag).
+#[derive(Debug, Args)]
+pub struct Weights {
+    /// State weight: one value (times I) or 2n diagonal values.
+    #[arg(long, value_parser = finite_list)]
+    pub q: Option<List>,
+    /// Input weight: one value (times I) or m diagonal values.
+    #[arg(long, value_parser = finite_list)]
+    pub r: Option<List>,
+}
+
+/// A delay, or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TauArg {
+    /// This delay, s.
+    Value(f64),
+    /// Choose it.
+    Auto,
+}
+
+#[derive(Debug, Args)]
+pub struct UnderArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    #[command(flatten)]
+    pub weights: Weights,
+    /// Delayed gain Kdp, row-major (m x n); default: the plant file's published one.
+    #[arg(long, value_parser = finite_list, allow_hyphen_values = true)]
+    pub kdp: Option<List>,
+    /// Delay tau, s, or `auto` (the best delay of the first stable interval).
+    #[arg(long, value_parser = tau_arg, default_value = "auto")]
+    pub tau: TauArg,
+    /// Largest delay searched for critical delays, s.
+    #[arg(long, value_parser = positive, default_value_t = 1.0)]
+    pub tau_max: f64,
+    /// Also choose Kdp (inside the feasible cone) and tau together for the
+    /// fastest decay, and print it beside the given design.
+    #[arg(long)]
+    pub optimize: bool,
+    /// Write the design (the optimized one with --optimize) as a controller file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    #[command(flatten)]
+    pub weights: Weights,
+    /// Delayed gain Kdp, row-major; repeat to draw several loci.
+    #[arg(long, value_parser = finite_list, allow_hyphen_values = true, required = true)]
+    pub kdp: Vec<List>,
+    /// Position gain Kp, row-major (default: step 1, Eq. 59).
+    #[arg(long, value_parser = finite_list, allow_hyphen_values = true)]
+    pub kp: Option<List>,
+    /// Largest delay, s.
+    #[arg(long, value_parser = positive)]
+    pub tau_max: f64,
+    /// Points from tau = 0 to tau_max.
+    #[arg(long, default_value_t = 301, value_parser = clap::value_parser!(u32).range(2..=100000))]
+    pub points: u32,
+    /// Picture (.svg).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct RootsArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    /// Controller file (PDP or LQR).
+    #[arg(long)]
+    pub controller: PathBuf,
+    /// List the roots within this distance of the rightmost.
+    #[arg(long, value_parser = positive, default_value_t = 5.0)]
+    pub window: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct RegionArgs {
+    /// Plant file (plants/*.toml) with m n = 2 (Kdp has two entries).
+    #[arg(long)]
+    pub plant: PathBuf,
+    #[command(flatten)]
+    pub weights: Weights,
+    /// A Kdp to mark (default: the plant file's published one).
+    #[arg(long, value_parser = pair, allow_hyphen_values = true)]
+    pub mark: Option<(f64, f64)>,
+    /// Half-width of both axes (default: 2.5 times the mark, or 30).
+    #[arg(long, value_parser = positive)]
+    pub extent: Option<f64>,
+    /// Picture (.svg).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct LqrArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    #[command(flatten)]
+    pub weights: Weights,
+    /// Controller file to write.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -160,6 +285,10 @@ pub struct List(pub Vec<f64>);
 
 fn finite_list(s: &str) -> Result<List, String> {
     s.split(',').map(finite).collect::<Result<_, _>>().map(List)
+}
+
+fn tau_arg(s: &str) -> Result<TauArg, String> {
+    if s == "auto" { Ok(TauArg::Auto) } else { positive(s).map(TauArg::Value) }
 }
 
 fn pair(s: &str) -> Result<(f64, f64), String> {

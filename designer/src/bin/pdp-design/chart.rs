@@ -67,7 +67,7 @@ pub fn run(args: &ChartArgs, format: Format) -> Result<(), CliError> {
     }
     match format {
         Format::Json => print_json(&summary),
-        Format::Text => {
+        Format::Text | Format::Csv => {
             println!(
                 "stability chart: {} of {} grid points stable, up to {} roots with Re >= 0; wrote {} and {}",
                 summary.stable_points, summary.grid, summary.max_unstable_roots, summary.svg, summary.json

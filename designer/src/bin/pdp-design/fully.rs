@@ -99,7 +99,7 @@ pub fn run(args: &FullyArgs, format: Format) -> Result<(), CliError> {
     };
     match format {
         Format::Json => print_json(&json),
-        Format::Text => {
+        Format::Text | Format::Csv => {
             print_text(&json, &design);
             Ok(())
         }

@@ -30,7 +30,7 @@ pub fn run(args: &LinearizeArgs, format: Format) -> Result<(), CliError> {
             stiffness: rows(&l.stiffness),
             input: rows(&l.input),
         }),
-        Format::Text => {
+        Format::Text | Format::Csv => {
             println!("{}: M q'' + C q' + K q = B u, q = [{}]", loaded.file.name, loaded.plant.coordinates().join(", "));
             for (name, m) in [("M", &l.mass), ("C", &l.damping), ("K", &l.stiffness), ("B", &l.input)] {
                 print!("{}", matrix_text(name, m));

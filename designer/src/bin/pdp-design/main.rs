@@ -10,9 +10,15 @@ mod error;
 mod fully;
 mod inputs;
 mod linearize;
+mod lqr;
 mod mode;
 mod output;
+mod region;
+mod roots;
 mod simulate;
+mod sweep;
+mod under;
+mod weights;
 
 use std::process::ExitCode;
 
@@ -51,11 +57,19 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: &Cli) -> Result<(), CliError> {
+    if cli.format == args::Format::Csv && !matches!(cli.command, Command::Sweep(_)) {
+        return Err(CliError::input("--format csv: only `sweep` writes CSV"));
+    }
     match &cli.command {
         Command::Linearize(a) => linearize::run(a, cli.format),
         Command::Fully(a) => fully::run(a, cli.format),
         Command::Mode(a) => mode::run(a, cli.format),
         Command::Chart(a) => chart::run(a, cli.format),
         Command::Simulate(a) => simulate::run(a, cli.format),
+        Command::Under(a) => under::run(a, cli.format),
+        Command::Sweep(a) => sweep::run(a, cli.format),
+        Command::Roots(a) => roots::run(a, cli.format),
+        Command::Region(a) => region::run(a, cli.format),
+        Command::Lqr(a) => lqr::run(a, cli.format),
     }
 }

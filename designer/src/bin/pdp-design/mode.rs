@@ -37,7 +37,7 @@ pub fn run(args: &ModeArgs, format: Format) -> Result<(), CliError> {
     };
     match format {
         Format::Json => print_json(&json),
-        Format::Text => {
+        Format::Text | Format::Csv => {
             println!(
                 "{} s^2 + {} s + ({} - {}) - {} e^(-{} s) = 0",
                 args.mass, args.damping, args.stiffness, args.kp, args.kdp, args.tau

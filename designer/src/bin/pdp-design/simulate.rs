@@ -49,7 +49,7 @@ pub fn run(args: &SimulateArgs, format: Format) -> Result<(), CliError> {
         .collect();
     match format {
         Format::Json => print_json(&json),
-        Format::Text => {
+        Format::Text | Format::Csv => {
             println!("{} from q = {:?}, {} s at {} Hz (nonlinear model, exact delay line):", loaded.file.name, args.initial.0, args.duration, args.rate);
             for r in &json {
                 println!("  {:<40} final max|q| = {:.3e}, peak max|q| = {:.4}", r.controller, r.final_deviation, r.peak_deviation);

@@ -1,0 +1,64 @@
+//! `pdp-design roots`: the rightmost roots of any controller file on a plant.
+
+use designer::closed_loop::DelayedSecondOrder;
+use designer::spectrum::{SpectrumOptions, rightmost};
+use nalgebra::DMatrix;
+use serde::Serialize;
+use wire::ControllerFile;
+
+use crate::args::{Format, RootsArgs};
+use crate::error::CliError;
+use crate::inputs::load_plant;
+use crate::output::{RootJson, print_json, root_text};
+
+#[derive(Serialize)]
+struct Json {
+    plant: String,
+    controller: String,
+    law: &'static str,
+    tau: f64,
+    abscissa: f64,
+    stable: bool,
+    unstable_roots: usize,
+    roots: Vec<RootJson>,
+}
+
+pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
+    let loaded = load_plant(&args.plant)?;
+    let c = ControllerFile::load(&args.controller)?;
+    c.check_fits(&args.controller, loaded.plant.dof(), loaded.plant.inputs())?;
+    let matrix = |rows: &[Vec<f64>]| DMatrix::from_row_iterator(rows.len(), rows[0].len(), rows.concat());
+    let (system, law, tau) = match (&c.pdp, &c.lqr) {
+        (Some(p), _) => (
+            DelayedSecondOrder::pdp(&loaded.linear, &matrix(&p.position_gain), &matrix(&p.delayed_gain), p.tau_s),
+            "pdp: u = -P q(t) - D q(t - tau)",
+            p.tau_s,
+        ),
+        (None, Some(l)) => (DelayedSecondOrder::lqr(&loaded.linear, &matrix(&l.state_gain)), "lqr: u = -K [q; q']", 0.0),
+        (None, None) => return Err(CliError::input(format!("{}: file: no law", args.controller.display()))),
+    };
+    let dde = system.to_dde().map_err(CliError::failed)?;
+    let spectrum = rightmost(&dde, args.window, &SpectrumOptions::default())?;
+    let json = Json {
+        plant: loaded.file.name.clone(),
+        controller: args.controller.display().to_string(),
+        law,
+        tau,
+        abscissa: spectrum.abscissa(),
+        stable: spectrum.unstable_count() == 0,
+        unstable_roots: spectrum.unstable_count(),
+        roots: spectrum.roots.iter().map(RootJson::from).collect(),
+    };
+    match format {
+        Format::Json => print_json(&json),
+        Format::Text | Format::Csv => {
+            println!("{} under {} ({}, tau = {} s)", json.plant, json.controller, json.law, json.tau);
+            let verdict = if json.stable { "asymptotically stable".to_owned() } else { format!("NOT stable: {} roots with Re >= 0", json.unstable_roots) };
+            println!("spectral abscissa {:.10} 1/s: {verdict}", json.abscissa);
+            for r in &spectrum.roots {
+                println!("  {}", root_text(r));
+            }
+            Ok(())
+        }
+    }
+}

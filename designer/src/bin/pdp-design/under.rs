@@ -1,0 +1,261 @@
+//! `pdp-design under`: PDP design for an under-actuated plant (§3.2, §4.2).
+
+use designer::care::CareError;
+use designer::critical::Direction;
+use designer::spectrum::SpectrumOptions;
+use designer::under::design::{TauChoice, UnderActuatedDesign, UnderActuatedError, design_under};
+use designer::under::optimize::{Optimized, optimize};
+use designer::under::step1::Step1Error;
+use nalgebra::DMatrix;
+use serde::Serialize;
+use wire::{ControllerFile, PdpLaw};
+
+use crate::args::{Format, TauArg, UnderArgs};
+use crate::error::CliError;
+use crate::inputs::{LoadedPlant, load_plant, write_file};
+use crate::output::{print_json, rows};
+use crate::weights::weights;
+
+#[derive(Serialize)]
+struct Json {
+    plant: String,
+    convention: &'static str,
+    lqr_gain: Vec<Vec<f64>>,
+    kp: Vec<Vec<f64>>,
+    omega: Vec<f64>,
+    eigenpairs: Vec<EigenpairJson>,
+    conditions: Conditions,
+    sensitivity: Vec<SensitivityJson>,
+    kdp: Vec<Vec<f64>>,
+    kdp_source: String,
+    kdp_feasible: bool,
+    critical_delays: Vec<CrossingJson>,
+    stable_intervals: Vec<(f64, f64)>,
+    stable_interval: Option<(f64, f64)>,
+    tau: f64,
+    abscissa: f64,
+    optimized: Option<OptimizedJson>,
+    controller_file: Option<String>,
+}
+
+#[derive(Serialize)]
+struct EigenpairJson {
+    omega: f64,
+    s: (f64, f64),
+    y: Vec<(f64, f64)>,
+    z: Vec<(f64, f64)>,
+}
+
+#[derive(Serialize)]
+struct Conditions {
+    on_imaginary_axis: bool,
+    simple: bool,
+    a1: bool,
+    a2: bool,
+}
+
+#[derive(Serialize)]
+struct SensitivityJson {
+    omega: f64,
+    coeffs: Vec<f64>,
+    value: f64,
+}
+
+#[derive(Serialize)]
+struct CrossingJson {
+    tau: f64,
+    omega: f64,
+    direction: &'static str,
+}
+
+#[derive(Serialize)]
+struct OptimizedJson {
+    kdp: Vec<Vec<f64>>,
+    tau: f64,
+    abscissa: f64,
+    evaluations: usize,
+}
+
+pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
+    let loaded = load_plant(&args.plant)?;
+    let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
+    let (q, r) = weights(&args.weights, n, m)?;
+    let options = SpectrumOptions::default();
+    let (kdp, source) = match (&args.kdp, loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref())) {
+        (Some(k), _) => (k.0.clone(), "--kdp".to_owned()),
+        (None, Some(k)) => (k.clone(), format!("{} ({})", args.plant.display(), loaded.file.published.as_ref().map_or("", |p| &p.source))),
+        (None, None) => (vec![], String::new()),
+    };
+    let tau = match args.tau {
+        TauArg::Value(t) => TauChoice::Given(t),
+        TauArg::Auto => TauChoice::Best,
+    };
+    let (kdp, source) = if kdp.is_empty() { (appendix_a_kdp(&loaded, &q, &r)?, "Appendix A (Eq. A.5, a = 1)".to_owned()) } else { (kdp, source) };
+    let d = design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+    if !(d.step1.on_axis && d.step1.simple && d.step1.a1 && d.step1.a2) {
+        eprintln!(
+            "pdp-design: warning: step 1 did not place simple eigenvalues on the imaginary axis with (A.1) and (A.2) holding; change --q/--r (Remark 5)"
+        );
+    }
+    if let Some((j, value)) = d.violation {
+        let s = &d.sensitivity[j];
+        return Err(CliError::input(format!(
+            "--kdp: violates inequality {} of Eq. (36) for the eigenvalue {:.4}i: {} = {value:.4} is not > 0",
+            j + 1,
+            s.s.im,
+            inequality(&s.coeffs)
+        )));
+    }
+    let interval = d.interval_of_tau();
+    if interval.is_none() || !(d.abscissa < 0.0) {
+        let stable: Vec<String> = d.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+        return Err(CliError::input(format!(
+            "--tau {}: the loop is not asymptotically stable at this delay (abscissa {:.4}); stable delays up to {} s: {}",
+            d.tau,
+            d.abscissa,
+            args.tau_max,
+            if stable.is_empty() { "none".to_owned() } else { stable.join(", ") }
+        )));
+    }
+    let optimized = args
+        .optimize
+        .then(|| optimize(&loaded.linear, &d.step1.kp, &d.sensitivity, &d.kdp, d.tau, args.tau_max, &options));
+    if let Some(out) = &args.out {
+        let (kdp, tau, abscissa) = optimized.as_ref().map_or((&d.kdp, d.tau, d.abscissa), |o| (&o.kdp, o.tau, o.abscissa));
+        write_file(out, &controller(&loaded, &d.step1.kp, kdp, tau, abscissa).to_toml_string())?;
+    }
+    let json = to_json(&loaded, &d, source, interval, optimized.as_ref(), args.out.as_ref().map(|p| p.display().to_string()));
+    match format {
+        Format::Json => print_json(&json),
+        Format::Text | Format::Csv => {
+            print_text(&json);
+            Ok(())
+        }
+    }
+}
+
+/// Appendix A's constructive Kdp: the least-norm solution of `c_j . Kdp = 1`.
+fn appendix_a_kdp(loaded: &LoadedPlant, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Vec<f64>, CliError> {
+    let step1 = designer::under::step1::position_feedback(&loaded.linear, q, r).map_err(|e| CliError::input(format!("{}: {e}", loaded.file.name)))?;
+    let s = designer::under::sensitivity::sensitivities(&loaded.linear, &step1.eigenpairs);
+    let width = s.first().map_or(0, |x| x.coeffs.len());
+    let c = DMatrix::from_fn(s.len(), width, |i, j| s[i].coeffs[j]);
+    let ones = nalgebra::DVector::from_element(s.len(), 1.0);
+    let k = (&c * c.transpose()).try_inverse().map(|inv| c.transpose() * inv * ones);
+    k.map(|k| k.iter().copied().collect()).ok_or_else(|| CliError::input("the inequalities of Eq. (36) have no common solution ((A.1) or (A.2) fails; Remark 5)"))
+}
+
+fn inequality(coeffs: &[f64]) -> String {
+    coeffs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{}{:.4} kdp{}", if i == 0 { "" } else if *c < 0.0 { " - " } else { " + " }, if i == 0 { *c } else { c.abs() }, i + 1))
+        .collect()
+}
+
+fn to_json(
+    loaded: &LoadedPlant,
+    d: &UnderActuatedDesign,
+    kdp_source: String,
+    interval: Option<(f64, f64)>,
+    optimized: Option<&Optimized>,
+    controller_file: Option<String>,
+) -> Json {
+    let pair = |v: &nalgebra::Complex<f64>| (v.re, v.im);
+    Json {
+        plant: loaded.file.name.clone(),
+        convention: "u = -Kp q(t) - Kdp [q(t) - q(t - tau)] (§3.2, Eqs. 26-27)",
+        lqr_gain: rows(&d.step1.lqr_gain),
+        kp: rows(&d.step1.kp),
+        omega: d.step1.eigenpairs.iter().map(|e| e.s.im).collect(),
+        eigenpairs: d
+            .step1
+            .eigenpairs
+            .iter()
+            .map(|e| EigenpairJson { omega: e.s.im, s: pair(&e.s), y: e.right.iter().map(pair).collect(), z: e.left.iter().map(pair).collect() })
+            .collect(),
+        conditions: Conditions { on_imaginary_axis: d.step1.on_axis, simple: d.step1.simple, a1: d.step1.a1, a2: d.step1.a2 },
+        sensitivity: d.sensitivity.iter().map(|s| SensitivityJson { omega: s.s.im, coeffs: s.coeffs.clone(), value: s.value(&d.kdp) }).collect(),
+        kdp: rows(&d.kdp),
+        kdp_source,
+        kdp_feasible: d.violation.is_none(),
+        critical_delays: d
+            .critical_delays
+            .iter()
+            .map(|c| CrossingJson {
+                tau: c.tau,
+                omega: c.omega,
+                direction: match c.direction {
+                    Direction::Destabilizing => "destabilizing",
+                    Direction::Stabilizing => "stabilizing",
+                },
+            })
+            .collect(),
+        stable_intervals: d.stable_intervals.clone(),
+        stable_interval: interval,
+        tau: d.tau,
+        abscissa: d.abscissa,
+        optimized: optimized.map(|o| OptimizedJson { kdp: rows(&o.kdp), tau: o.tau, abscissa: o.abscissa, evaluations: o.evaluations }),
+        controller_file,
+    }
+}
+
+fn print_text(j: &Json) {
+    println!("Under-actuated PDP design (§3.2) for {}; {}", j.plant, j.convention);
+    println!("step 1 (Eqs. 57-62): LQR K_sf = {:?}", j.lqr_gain[0]);
+    println!("  position gain Kp = {:?}", j.kp);
+    let c = &j.conditions;
+    println!(
+        "  eigenvalues on the imaginary axis: {}, simple: {}, (A.1) z^T B != 0: {}, (A.2) y independent: {}",
+        c.on_imaginary_axis, c.simple, c.a1, c.a2
+    );
+    for e in &j.eigenpairs {
+        println!("  s = {:.4}i: y = {:?}, z = {:?}", e.omega, e.y.iter().map(|v| v.0).collect::<Vec<_>>(), e.z.iter().map(|v| v.0).collect::<Vec<_>>());
+    }
+    println!("step 2 (Eq. 36): every eigenvalue moves left as tau grows from 0 iff");
+    for (i, s) in j.sensitivity.iter().enumerate() {
+        println!("  ({}) {} > 0   [s = {:.4}i; here {:.4}]", i + 1, inequality(&s.coeffs), s.omega, s.value);
+    }
+    println!("  Kdp = {:?} from {}: {}", j.kdp, j.kdp_source, if j.kdp_feasible { "feasible" } else { "INFEASIBLE" });
+    println!("critical delays (Eqs. 37-42):");
+    for c in &j.critical_delays {
+        println!("  tau = {:.6} s, omega = {:.6} rad/s, {}", c.tau, c.omega, c.direction);
+    }
+    let intervals: Vec<String> = j.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+    println!("stable delays: {}", intervals.join(", "));
+    println!("tau = {:.6} s: spectral abscissa {:.6} 1/s", j.tau, j.abscissa);
+    if let Some(o) = &j.optimized {
+        println!(
+            "optimized (Kdp and tau together): Kdp = {:?}, tau = {:.6} s, abscissa {:.6} 1/s ({:.2} times the decay rate of the design above; {} spectra)",
+            o.kdp, o.tau, o.abscissa, o.abscissa / j.abscissa, o.evaluations
+        );
+    }
+    if let Some(f) = &j.controller_file {
+        println!("controller file written: {f}");
+    }
+}
+
+/// The canonical controller file: `P = Kp + Kdp`, `D = -Kdp` (Eq. 28).
+fn controller(loaded: &LoadedPlant, kp: &DMatrix<f64>, kdp: &DMatrix<f64>, tau: f64, abscissa: f64) -> ControllerFile {
+    ControllerFile {
+        plant: loaded.file.name.clone(),
+        dof: loaded.plant.dof(),
+        inputs: loaded.plant.inputs(),
+        note: format!("pdp-design under, tau = {tau} s (§3.2: P = Kp + Kdp, D = -Kdp)"),
+        abscissa: Some(abscissa),
+        pdp: Some(PdpLaw { tau_s: tau, position_gain: rows(&(kp + kdp)), delayed_gain: rows(&-kdp) }),
+        lqr: None,
+    }
+}
+
+fn explain(path: &std::path::Path, e: UnderActuatedError) -> CliError {
+    match e {
+        UnderActuatedError::Step1(Step1Error::Lqr(c @ (CareError::NotStabilizable { .. } | CareError::NotDetectable { .. }))) => {
+            CliError::input(format!("{}: the plant cannot be stabilized from its inputs (LQR, Eq. 57): {c}", path.display()))
+        }
+        UnderActuatedError::KdpShape { .. } => CliError::input(format!("--kdp: {e}")),
+        UnderActuatedError::NoStableDelay { .. } => CliError::input(format!("--kdp: {e}")),
+        UnderActuatedError::Step1(Step1Error::Weights(w)) => CliError::input(format!("--q/--r: {w}")),
+        other => CliError::failed(other),
+    }
+}

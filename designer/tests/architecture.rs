@@ -1,0 +1,51 @@
+//! The dependency direction of README's architecture table, checked on the
+//! workspace's own manifests (`cargo metadata`): libraries never reach the
+//! processes, nothing real-time reaches rerun, and the designer never
+//! touches IPC.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+/// (crate, what it may depend on among workspace crates and the heavy
+/// runtime crates).
+const ALLOWED: &[(&str, &[&str])] = &[
+    ("wire", &[]),
+    ("models", &["wire"]),
+    ("designer", &["wire", "models"]),
+    ("plant-proc", &["wire", "models", "iceoryx2"]),
+    ("noise-proc", &["wire", "iceoryx2"]),
+    ("controller-proc", &["wire", "models", "iceoryx2"]),
+    ("recorder", &["wire", "models", "iceoryx2", "rerun"]),
+];
+
+const WATCHED: &[&str] = &[
+    "wire", "models", "designer", "plant-proc", "noise-proc", "controller-proc", "recorder", "stack-tests", "iceoryx2", "rerun",
+];
+
+#[test]
+fn dependencies_point_the_right_way() {
+    let out = Command::new(env!("CARGO"))
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo metadata");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("metadata JSON");
+    let packages = meta["packages"].as_array().expect("packages");
+    assert!(packages.len() >= 3);
+    for p in packages {
+        let name = p["name"].as_str().expect("name");
+        let Some((_, allowed)) = ALLOWED.iter().find(|(n, _)| *n == name) else {
+            assert_eq!(name, "stack-tests", "crate {name} is missing from the architecture table");
+            continue;
+        };
+        for d in p["dependencies"].as_array().expect("dependencies") {
+            let dep = d["name"].as_str().expect("dependency name");
+            let dev = d["kind"].as_str() == Some("dev");
+            if WATCHED.contains(&dep) && !dev {
+                assert!(allowed.contains(&dep), "{name} must not depend on {dep} (README, Architecture)");
+            }
+        }
+    }
+}
