@@ -5,6 +5,10 @@
 #   §4.1 (fully actuated manipulator): linearization (Eq. 48), the paper's
 #   design (Eqs. 49-53) and the designer's fastest-decay design, the
 #   stability chart (Fig. 1) and the nonlinear check (Fig. 3).
+#   §4.2 (double inverted pendulum on a cart): step 1 (Eqs. 57-63), the
+#   sensitivity inequalities (Eq. 64, Fig. 5), the critical delays and the
+#   rightmost-root locus (Fig. 6), the delay choice, a jointly optimized
+#   design, the LQR baseline, and the nonlinear comparison (Fig. 7).
 #
 # Output: out/ (pictures, JSON) and controllers/ (controller files).
 set -euo pipefail
@@ -31,6 +35,34 @@ step "Fig. 3: nonlinear manipulator from theta = (0.1, -0.1) rad, 5 s at 1 kHz"
 "$PDP" simulate --plant plants/manipulator.toml \
     --controller controllers/manipulator-paper.toml --controller controllers/manipulator-fastest.toml \
     --initial 0.1,-0.1 --duration 5 --out out/fig3.svg
+
+step "§4.2: linearize the pendulum (Eq. 56: M^-1 K and M^-1 B)"
+"$PDP" linearize --plant plants/dip-cart.toml
+
+step "§4.2: the paper's design, Kdp = [13.4, -22.5], tau = 0.14 s (Eqs. 57-64)"
+"$PDP" under --plant plants/dip-cart.toml --kdp 13.4,-22.5 --tau 0.14 --out controllers/dip-cart-pdp-paper.toml
+
+step "§4.2: the paper's Kdp with the best delay, and Kdp and tau optimized together"
+"$PDP" under --plant plants/dip-cart.toml --tau auto --optimize --out controllers/dip-cart-pdp-optimized.toml
+
+step "§4.2: the LQR baseline (Eq. 57, Q = I, r = 1)"
+"$PDP" lqr --plant plants/dip-cart.toml --out controllers/dip-cart-lqr.toml
+
+step "Fig. 5: the feasible region of Eq. (36)"
+"$PDP" region --plant plants/dip-cart.toml --out out/fig5.svg
+
+step "Fig. 6: the rightmost root against the delay for three Kdp"
+"$PDP" sweep --plant plants/dip-cart.toml --kdp 13.4,-22.5 --kdp 8,-15 --kdp 25,-40 \
+    --tau-max 0.3 --points 301 --out out/fig6.svg
+
+step "every controller file, checked by its exact spectrum"
+for c in controllers/dip-cart-*.toml; do
+    "$PDP" roots --plant plants/dip-cart.toml --controller "$c" --window 0.5
+done
+
+step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, no noise"
+"$PDP" simulate --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
+    --controller controllers/dip-cart-lqr.toml --initial 0.05,0.05 --duration 10 --out out/fig7.svg
 
 if command -v rsvg-convert >/dev/null 2>&1; then
     for f in out/*.svg; do rsvg-convert -w 1000 "$f" -o "${f%.svg}.png"; done

@@ -29,7 +29,11 @@ pub struct Optimized {
 }
 
 /// Minimizes the abscissa over `Kdp` (in the cone of `sensitivity`) and
-/// `tau` in `(0, tau_max]`, from `(kdp0, tau0)`.
+/// `tau` in `(0, tau_max]`, from `(kdp0, tau0)`. With `tick_rate_hz`, the
+/// delay is then rounded to a whole number of ticks and `Kdp` optimized
+/// again at that delay (the optimum is a sharp cusp in tau, so rounding alone
+/// would lose most of the gain).
+#[allow(clippy::too_many_arguments)]
 pub fn optimize(
     plant: &LinearPlant,
     kp: &DMatrix<f64>,
@@ -37,6 +41,7 @@ pub fn optimize(
     kdp0: &DMatrix<f64>,
     tau0: f64,
     tau_max: f64,
+    tick_rate_hz: Option<f64>,
     options: &SpectrumOptions,
 ) -> Optimized {
     let (m, n) = kdp0.shape();
@@ -63,7 +68,18 @@ pub fn optimize(
             best = candidate;
         }
     }
-    let (x, abscissa) = best;
+    let (mut x, mut abscissa) = best;
+    if let Some(rate) = tick_rate_hz {
+        let tau = ((x[m * n].exp() * rate).round().max(1.0) / rate).min(tau_max);
+        let mut at_tau = |k: &[f64]| -> f64 {
+            let mut full = k.to_vec();
+            full.push(tau.ln());
+            objective(&full)
+        };
+        let (k, a) = nelder_mead(&mut at_tau, &x[..m * n], 120);
+        x = k.into_iter().chain([tau.ln()]).collect();
+        abscissa = a;
+    }
     Optimized { kdp: DMatrix::from_row_slice(m, n, &x[..m * n]), tau: x[m * n].exp(), abscissa, evaluations }
 }
 

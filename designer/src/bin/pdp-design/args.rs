@@ -92,6 +92,10 @@ pub struct UnderArgs {
     /// fastest decay, and print it beside the given design.
     #[arg(long)]
     pub optimize: bool,
+    /// Sample rate the controller will run at, Hz: a chosen delay is rounded
+    /// to a whole number of ticks (the delay line holds exactly tau * rate samples).
+    #[arg(long, value_parser = positive, default_value_t = 1000.0)]
+    pub tick_rate: f64,
     /// Write the design (the optimized one with --optimize) as a controller file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -132,6 +136,30 @@ pub struct RootsArgs {
     /// List the roots within this distance of the rightmost.
     #[arg(long, value_parser = positive, default_value_t = 5.0)]
     pub window: f64,
+    /// `exact` (collocation + Newton), or `pade:N`: e^(-s tau) replaced by
+    /// its [N/N] Padé approximant, cheaper and APPROXIMATE (spurious roots).
+    #[arg(long, value_parser = method, default_value = "exact")]
+    pub method: Method,
+}
+
+/// How `roots` computes the spectrum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Exact.
+    Exact,
+    /// Padé of this order.
+    Pade(usize),
+}
+
+fn method(s: &str) -> Result<Method, String> {
+    match s.split_once(':') {
+        None if s == "exact" => Ok(Method::Exact),
+        Some(("pade", n)) => match n.parse::<usize>() {
+            Ok(n) if (1..=20).contains(&n) => Ok(Method::Pade(n)),
+            _ => Err(format!("'{n}': the Padé order must be 1 to 20")),
+        },
+        _ => Err(format!("'{s}': use exact or pade:N")),
+    }
 }
 
 #[derive(Debug, Args)]

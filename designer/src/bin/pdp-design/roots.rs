@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use wire::ControllerFile;
 
-use crate::args::{Format, RootsArgs};
+use crate::args::{Format, Method, RootsArgs};
 use crate::error::CliError;
 use crate::inputs::load_plant;
 use crate::output::{RootJson, print_json, root_text};
@@ -37,6 +37,9 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
         (None, Some(l)) => (DelayedSecondOrder::lqr(&loaded.linear, &matrix(&l.state_gain)), "lqr: u = -K [q; q']", 0.0),
         (None, None) => return Err(CliError::input(format!("{}: file: no law", args.controller.display()))),
     };
+    if let Method::Pade(order) = args.method {
+        return pade(&system, order, args.window, format);
+    }
     let dde = system.to_dde().map_err(CliError::failed)?;
     let spectrum = rightmost(&dde, args.window, &SpectrumOptions::default())?;
     let json = Json {
@@ -57,6 +60,33 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
             println!("spectral abscissa {:.10} 1/s: {verdict}", json.abscissa);
             for r in &spectrum.roots {
                 println!("  {}", root_text(r));
+            }
+            Ok(())
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct PadeJson {
+    method: String,
+    approximate: bool,
+    abscissa: f64,
+    roots: Vec<(f64, f64)>,
+}
+
+/// The Padé roots, labelled approximate.
+fn pade(system: &DelayedSecondOrder, order: usize, window: f64, format: Format) -> Result<(), CliError> {
+    let roots = designer::pade::pade_roots(system, order).map_err(CliError::failed)?;
+    let abscissa = roots.first().map_or(f64::NEG_INFINITY, |s| s.re);
+    let shown: Vec<(f64, f64)> = roots.iter().filter(|s| s.re >= abscissa - window).map(|s| (s.re, s.im)).collect();
+    let json = PadeJson { method: format!("pade:{order}"), approximate: true, abscissa, roots: shown };
+    match format {
+        Format::Json => print_json(&json),
+        Format::Text | Format::Csv => {
+            println!("APPROXIMATE: e^(-s tau) replaced by its [{order}/{order}] Padé approximant (it adds {order} spurious roots per delayed channel)");
+            println!("approximate spectral abscissa {:.10} 1/s", json.abscissa);
+            for (re, im) in &json.roots {
+                println!("  {re:>14.8} {} {:.8}i", if *im < 0.0 { '-' } else { '+' }, im.abs());
             }
             Ok(())
         }

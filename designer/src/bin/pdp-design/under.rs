@@ -91,7 +91,11 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
         TauArg::Auto => TauChoice::Best,
     };
     let (kdp, source) = if kdp.is_empty() { (appendix_a_kdp(&loaded, &q, &r)?, "Appendix A (Eq. A.5, a = 1)".to_owned()) } else { (kdp, source) };
-    let d = design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+    let mut d = design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+    if tau == TauChoice::Best {
+        let snapped = snap(d.tau, args.tick_rate);
+        d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+    }
     if !(d.step1.on_axis && d.step1.simple && d.step1.a1 && d.step1.a2) {
         eprintln!(
             "pdp-design: warning: step 1 did not place simple eigenvalues on the imaginary axis with (A.1) and (A.2) holding; change --q/--r (Remark 5)"
@@ -117,9 +121,11 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
             if stable.is_empty() { "none".to_owned() } else { stable.join(", ") }
         )));
     }
-    let optimized = args
-        .optimize
-        .then(|| optimize(&loaded.linear, &d.step1.kp, &d.sensitivity, &d.kdp, d.tau, args.tau_max, &options));
+    let optimized = args.optimize.then(|| {
+        eprintln!("pdp-design: optimizing Kdp and tau together (about 1000 spectra, some seconds)");
+        let rate = Some(args.tick_rate);
+        optimize(&loaded.linear, &d.step1.kp, &d.sensitivity, &d.kdp, d.tau, args.tau_max, rate, &options)
+    });
     if let Some(out) = &args.out {
         let (kdp, tau, abscissa) = optimized.as_ref().map_or((&d.kdp, d.tau, d.abscissa), |o| (&o.kdp, o.tau, o.abscissa));
         write_file(out, &controller(&loaded, &d.step1.kp, kdp, tau, abscissa).to_toml_string())?;
@@ -132,6 +138,11 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
             Ok(())
         }
     }
+}
+
+/// `tau` rounded to a whole number of ticks (at least one).
+fn snap(tau: f64, rate_hz: f64) -> f64 {
+    (tau * rate_hz).round().max(1.0) / rate_hz
 }
 
 /// Appendix A's constructive Kdp: the least-norm solution of `c_j . Kdp = 1`.
