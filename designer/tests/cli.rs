@@ -1,36 +1,19 @@
 //! `pdp-design` end to end: the acceptance figures of §4.1 and every kind of
 //! bad input (exit status 2, one line naming the file or flag and the field).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::path::Path;
+
+use common::{bad, json, plant, run};
 use serde_json::Value;
-
-fn plant(name: &str) -> String {
-    format!("{}/../plants/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pdp-design")).args(args).output().expect("run pdp-design")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
 
 fn matrix(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().expect("rows").iter().map(|r| r.as_array().expect("row").iter().map(|x| x.as_f64().expect("number")).collect()).collect()
 }
 
-/// A scratch file unique to this test process.
-fn scratch(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pdp-design-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let path = dir.join(name);
-    std::fs::write(&path, text).expect("scratch file");
-    path
+fn scratch(name: &str, text: &str) -> std::path::PathBuf {
+    common::scratch("cli", name, text)
 }
 
 #[test]
@@ -137,19 +120,6 @@ fn chart_writes_svg_and_json() {
     let grid: Value = serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).expect("json")).expect("grid");
     assert_eq!(grid["counts"].as_array().expect("counts").len(), 12);
     assert!(!grid["lines"].as_array().expect("lines").is_empty(), "Eq. (10) lines");
-}
-
-/// Runs `args`, expects exit status 2 and one line on stderr containing
-/// every piece of `wants`.
-fn bad(args: &[&str], wants: &[&str]) {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for w in wants {
-        assert!(err.contains(w), "{args:?}: want {w:?} in {err:?}");
-    }
 }
 
 const LINEAR: &str = "[linear]\nmass = [[2.0, 0.0], [0.0, 1.0]]\nstiffness = [[-1.0, 0.5], [0.5, -2.0]]\ninput = [[1.0, 0.0], [0.0, 1.0]]\n";

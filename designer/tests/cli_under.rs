@@ -1,35 +1,17 @@
 //! `pdp-design` on the paper's §4.2 (double inverted pendulum on a cart):
 //! the acceptance figures of the under-actuated design, and its bad input.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use common::{bad, json, num, plant};
 use serde_json::Value;
 
 fn dip() -> String {
-    format!("{}/../plants/dip-cart.toml", env!("CARGO_MANIFEST_DIR"))
+    plant("dip-cart.toml")
 }
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pdp-design")).args(args).output().expect("run pdp-design")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn scratch(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pdp-design-cli-under-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let path = dir.join(name);
-    std::fs::write(&path, text).expect("scratch file");
-    path
+fn scratch(name: &str, text: &str) -> std::path::PathBuf {
+    common::scratch("cli-under", name, text)
 }
 
 #[test]
@@ -99,16 +81,6 @@ fn region_lqr_and_roots_write_their_files() {
     assert_eq!(pade["approximate"], Value::Bool(true));
     println!("abscissa exact {} pade:6 {}", exact["abscissa"], pade["abscissa"]);
     assert!((num(&exact["abscissa"]) - num(&pade["abscissa"])).abs() < 1e-6);
-}
-
-fn bad(args: &[&str], wants: &[&str]) {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    for w in wants {
-        assert!(err.contains(w), "{args:?}: want {w:?} in {err:?}");
-    }
 }
 
 #[test]

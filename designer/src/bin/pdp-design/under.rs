@@ -96,9 +96,14 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
         let snapped = snap(d.tau, args.tick_rate);
         d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
     }
-    if !(d.step1.on_axis && d.step1.simple && d.step1.a1 && d.step1.a2) {
+    // Undamped: step 1 must leave simple eigenvalues on the imaginary axis;
+    // damped (Remark 4): in the open left half plane.
+    let damped = loaded.linear.damping.iter().any(|c| *c != 0.0);
+    let placed = if damped { d.step1.eigenpairs.iter().all(|e| e.s.re < 0.0) } else { d.step1.on_axis };
+    if !(placed && d.step1.simple && d.step1.a1 && d.step1.a2) {
+        let want = if damped { "in the left half plane (Remark 4)" } else { "on the imaginary axis" };
         eprintln!(
-            "pdp-design: warning: step 1 did not place simple eigenvalues on the imaginary axis with (A.1) and (A.2) holding; change --q/--r (Remark 5)"
+            "pdp-design: warning: step 1 did not place simple eigenvalues {want} with (A.1) and (A.2) holding; change --q/--r (Remark 5)"
         );
     }
     if let Some((j, value)) = d.violation {
