@@ -35,7 +35,7 @@ pub fn run(args: &ChartArgs, format: Format) -> Result<(), CliError> {
         if tty {
             eprint!("\rchart: {done}/{total} columns");
             let _ = std::io::stderr().flush();
-        } else if done % (total / 4).max(1) == 0 {
+        } else if done.is_multiple_of((total / 4).max(1)) {
             eprintln!("chart: {done}/{total} columns");
         }
     };
