@@ -87,13 +87,25 @@ pub fn approximate_roots(dde: &Dde, n: usize) -> Option<Vec<C64>> {
         generator_matrix(dde, n)
     };
     let size = a.nrows();
-    // The QR iteration occasionally stalls at the tightest deflation
-    // threshold; a slightly looser one costs nothing in accuracy here, since
-    // every eigenvalue is refined on the exact equation afterwards.
-    [f64::EPSILON, 1e-14, 1e-13, 1e-12].iter().find_map(|&eps| {
-        let schur = nalgebra::linalg::Schur::try_new(a.clone(), eps, 1000 * size.max(10))?;
-        Some(schur.complex_eigenvalues().iter().copied().collect())
-    })
+    // nalgebra's QR iteration occasionally stalls (seen on collocation
+    // matrices of the paper's pendulum). A looser deflation threshold, or a
+    // diagonal similarity `S A S^-1` (same eigenvalues, another iteration
+    // path), gets it through; every eigenvalue is refined on the exact
+    // equation afterwards, so neither costs accuracy.
+    for attempt in 0..4 {
+        let scaled = if attempt == 0 {
+            a.clone()
+        } else {
+            let w = |i: usize| 1.0 + 0.1 * attempt as f64 * ((i * 7919 % 13) as f64 / 13.0);
+            DMatrix::from_fn(size, size, |i, j| a[(i, j)] * w(i) / w(j))
+        };
+        for eps in [f64::EPSILON, 1e-14, 1e-13] {
+            if let Some(schur) = nalgebra::linalg::Schur::try_new(scaled.clone(), eps, 1000 * size.max(10)) {
+                return Some(schur.complex_eigenvalues().iter().copied().collect());
+            }
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -9,12 +9,21 @@
 //!    characteristic matrix, and kept only if the relative residual
 //!    `sigma_min(Delta(s))` is tiny: spurious eigenvalues of the
 //!    discretization (reference oracle O8) never reach the output.
-//! 3. The refined roots are grouped and counted by the argument principle on
-//!    a small circle around each, which gives exact multiplicities and, for a
-//!    multiple root, its position to full accuracy (the mean of the roots in
-//!    the circle), where Newton alone stalls at `eps^(1/m)`.
+//! 3. The refined roots are grouped, and contour integrals on a small circle
+//!    around each group (`contour.rs`) give the number m of roots inside (the
+//!    argument principle) and their power sums `sum_i (s_i - c)^k`, k <= m;
+//!    a circle whose count is not an integer to rounding (one passing near a
+//!    root, or inside the rounding noise of a nearly multiple root) is
+//!    widened. Newton's identities turn the sums into the m roots. Distinct
+//!    ones are refined by Newton on the exact matrix and listed as simple
+//!    roots, however close (two real roots where a complex pair meets the
+//!    real axis, paper Fig. 6); ones that agree to the resolution of the sums
+//!    (`10 eps^(1/m)` relative, or the sums' measured rounding noise) are one
+//!    root of multiplicity m at their mean, exact where Newton alone stalls
+//!    at `eps^(1/m)` (reference oracle O5a).
 
 pub mod collocation;
+mod contour;
 mod dde;
 mod refine;
 
@@ -172,15 +181,25 @@ fn spectrum(roots: Vec<Root>, right_of: f64, n: usize, d: usize, resolved: bool)
     Spectrum { roots, right_of, nodes: n, matrix_size: d * (n + 1), resolved }
 }
 
-/// The same roots with the same multiplicities, in any order (conjugate
+/// The same roots with the same total multiplicity, in any order (conjugate
 /// pairs share a real part up to rounding, so sorted order is not stable).
+/// Near a multiple or nearly multiple root one size may resolve two roots
+/// where the other reports their cluster, and roots a rounding-noise apart
+/// move by that noise: such roots (multiple, or with a neighbour within
+/// `GROUP`) agree to `2 GROUP`.
 fn same_roots(a: &[Root], b: &[Root]) -> bool {
-    a.len() == b.len()
-        && a.iter().all(|x| {
-            b.iter().any(|y| {
-                x.multiplicity == y.multiplicity && (x.s - y.s).norm() <= 1e-7 * (1.0 + x.s.norm())
-            })
-        })
+    let total = |r: &[Root]| r.iter().map(|x| x.multiplicity).sum::<usize>();
+    let crowded = |list: &[Root], x: &Root| {
+        x.multiplicity > 1
+            || list.iter().any(|y| y.s != x.s && (y.s - x.s).norm() <= GROUP * (1.0 + x.s.norm()))
+    };
+    let close = |x: &Root, y: &Root| {
+        let tol = if crowded(a, x) || crowded(b, y) { 2.0 * GROUP } else { 1e-7 };
+        (x.s - y.s).norm() <= tol * (1.0 + x.s.norm())
+    };
+    total(a) == total(b)
+        && a.iter().all(|x| b.iter().any(|y| close(x, y)))
+        && b.iter().all(|y| a.iter().any(|x| close(x, y)))
 }
 
 /// Roots right of the line from one collocation size: refine, group, count.
@@ -200,6 +219,7 @@ fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumErr
     let groups = group(&refined);
     let mut roots = Vec::with_capacity(groups.len());
     let mut circles: Vec<(C64, f64)> = Vec::new();
+    let mut found: Vec<C64> = Vec::new();
     for (i, &(center, converged)) in groups.iter().enumerate() {
         // Iterates stalled around one multiple root can form several groups:
         // the first circle counted them all.
@@ -219,22 +239,21 @@ fn roots_at(dde: &Dde, n: usize, right_of: f64) -> Result<Vec<Root>, SpectrumErr
             .fold(f64::INFINITY, f64::min);
         let floor = if converged { 1e-9 } else { 2.0 * GROUP };
         let r = (0.4 * nearest).clamp(floor * scale, 0.05 * scale);
-        let counted = refine::count_in_circle(dde, center, r, 64)
-            .filter(|(c, _)| (c - c.round()).abs() < 0.05)
-            .or_else(|| refine::count_in_circle(dde, center, 0.5 * r, 256));
-        let Some((count, mean)) = counted else { continue };
-        circles.push((center, r));
-        let multiplicity = count.round().max(0.0) as usize;
-        if multiplicity == 0 {
-            continue;
-        }
-        // A simple root: Newton once more from the mean; a multiple one: the
-        // mean of the cluster, exact where Newton stalls.
-        let s = if multiplicity == 1 { refine::newton(dde, mean).0 } else { mean };
-        let residual = refine::residual(dde, s);
-        // Roots on the line (to rounding) are listed: they decide marginal cases.
-        if s.re >= right_of - ON_LINE * (1.0 + s.norm()) && residual < 1e-6 {
-            roots.push(Root { s, multiplicity, residual });
+        let Some(moments) = contour::count_around(dde, center, r, &found) else { continue };
+        // Distinct roots in the circle, each refined by Newton; multiple
+        // ones at the mean of their cluster, exact where Newton stalls. A
+        // root inside an earlier circle was listed there.
+        let earlier = |s: C64| circles.iter().any(|(c, q)| (s - c).norm() < *q);
+        let new: Vec<(C64, usize)> =
+            contour::resolve(dde, &moments, 0).into_iter().filter(|(s, _)| !earlier(*s)).collect();
+        circles.push((center, moments.radius));
+        found.extend(new.iter().map(|(s, _)| *s));
+        for (s, multiplicity) in new {
+            let residual = refine::residual(dde, s);
+            // Roots on the line (to rounding) are listed: they decide marginal cases.
+            if s.re >= right_of - ON_LINE * (1.0 + s.norm()) && residual < 1e-6 {
+                roots.push(Root { s, multiplicity, residual });
+            }
         }
     }
     conjugate_symmetric(&mut roots);

@@ -1,6 +1,6 @@
 //! Refinement of approximate characteristic roots on the exact
-//! characteristic matrix: Newton's method on `det Delta(s)`, a residual
-//! filter, and multiplicities by the argument principle.
+//! characteristic matrix: Newton's method on `det Delta(s)` and a residual
+//! filter.
 
 use super::dde::{C64, Dde};
 
@@ -18,7 +18,7 @@ pub(crate) fn log_derivative(dde: &Dde, s: C64) -> Option<C64> {
 /// Converges quadratically to simple roots, and linearly to multiple ones
 /// down to a floor of about `eps^(1/m)`. Returns the last iterate and whether
 /// the step fell below `1e-13 (1 + |s|)`; an unconverged iterate is still a
-/// good place to look for a multiple root (see [`count_in_circle`]).
+/// good place to look for a multiple root (see [`super::contour`]).
 pub(crate) fn newton(dde: &Dde, s0: C64) -> (C64, bool) {
     let mut s = s0;
     for _ in 0..60 {
@@ -48,29 +48,4 @@ pub(crate) fn residual(dde: &Dde, s: C64) -> f64 {
         .iter()
         .fold(s.norm() + norm(&dde.a0), |acc, (tau, a)| acc + norm(a) * (-s.re * tau).exp());
     delta.svd(false, false).singular_values.min() / terms.max(f64::MIN_POSITIVE)
-}
-
-/// The number of roots inside the circle `|s - center| < radius`, counted
-/// with multiplicity, and their mean, by the argument principle
-/// `(1 / 2 pi i) \oint s^k Delta'/Delta ds`, with the trapezoidal rule on
-/// `points` nodes (geometrically convergent for analytic integrands).
-pub(crate) fn count_in_circle(
-    dde: &Dde,
-    center: C64,
-    radius: f64,
-    points: usize,
-) -> Option<(f64, C64)> {
-    let mut count = C64::new(0.0, 0.0);
-    let mut first_moment = C64::new(0.0, 0.0);
-    for k in 0..points {
-        let phi = 2.0 * std::f64::consts::PI * k as f64 / points as f64;
-        let arm = C64::from_polar(radius, phi);
-        let s = center + arm;
-        let g = log_derivative(dde, s)? * arm / points as f64;
-        count += g;
-        first_moment += g * s;
-    }
-    (count.im.abs() < 1e-6 * count.norm().max(1.0)).then_some(())?;
-    let mean = if count.re.abs() > 0.5 { first_moment / count.re } else { center };
-    Some((count.re, mean))
 }
