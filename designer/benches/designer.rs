@@ -6,7 +6,10 @@
 //!   double inverted pendulum (DIP) closed loop, §4.2, Fig. 6.
 //! * `chain50_spectrum`: one [`rightmost`] call (window 0.1) on a 50-DOF
 //!   mass-spring chain with one delayed input (a 100-dimensional DDE), and
-//!   the eigen-decompositions of its collocation matrices on their own.
+//!   the eigen-decompositions of its collocation matrices on their own. One
+//!   call takes minutes, so it is timed once (not looped by criterion);
+//!   `DESIGNER_BENCH_BREAKDOWN=1` also times each collocation eigenproblem
+//!   it solves (another ~2.5 min), to show where the time goes.
 //! * `care`: [`care`] on the DIP's 4-state LQR problem (Eqs. 57-58) and on
 //!   random 40- and 100-state systems.
 //! * `lyap`: [`lyap`] on random stable 40- and 100-state matrices.
@@ -212,7 +215,7 @@ fn fig6_sweep(c: &mut Criterion) {
         once,
     );
     let mut group = c.benchmark_group("fig6_sweep");
-    group.sample_size(10).measurement_time(Duration::from_secs(8)).sampling_mode(SamplingMode::Flat);
+    group.sample_size(10).measurement_time(Duration::from_secs(10)).sampling_mode(SamplingMode::Flat);
     group.bench_function("tau_sweep_301", |b| {
         b.iter(|| tau_sweep(black_box(&system), black_box(&taus), &options).expect("sweep"));
     });
@@ -253,6 +256,52 @@ fn timed_collocation(dde: &Dde, n: usize) -> (Duration, bool) {
     let verdict = if converged { "converged" } else { "NO CONVERGENCE at any threshold" };
     println!("    N = {n:>2}: matrix {size}x{size}, build {build:.3?}; approximate_roots() {total:.3?}, {verdict}");
     (total, converged)
+}
+
+/// The unit costs behind the refinement stage of `rightmost()`, and how many
+/// Newton starts it makes (a replica of the region filter of `roots_at()` in
+/// `spectrum/mod.rs`): every approximation `mu` with `Re mu >= line - margin`
+/// and `|mu| <= 2 R(line) + 1` starts a Newton iteration on the exact
+/// characteristic matrix, each step one LU solve of `Delta(s)`; each root
+/// found then costs an argument-principle circle (64+ LU solves) and a
+/// residual (SVDs).
+fn refinement_costs(dde: &Dde, window: f64, abscissa: f64, sizes: &[usize]) {
+    let line = abscissa - window - 0.05 * (1.0 + abscissa.abs());
+    let radius = 2.0 * dde.root_radius(line) + 1.0;
+    let margin = 0.1 * (1.0 + line.abs());
+    let mut seen = Vec::new();
+    for &n in sizes.iter().skip(1) {
+        if seen.contains(&n) {
+            continue;
+        }
+        seen.push(n);
+        let approx = collocation::approximate_roots(dde, n).unwrap_or_default();
+        let starts = approx.iter().filter(|mu| mu.re >= line - margin && mu.norm() <= radius).count();
+        println!("    N = {n:>2}: {starts} Newton starts (of {} approximations) right of {line:.4} within |s| <= {radius:.3}", approx.len());
+    }
+    let s = designer::spectrum::C64::new(-0.01, 1.0);
+    let reps = 50;
+    let start = Instant::now();
+    for _ in 0..reps {
+        let (delta, slope) = dde.characteristic(black_box(s));
+        black_box(delta.lu().solve(&slope));
+    }
+    let lu = start.elapsed() / reps;
+    let start = Instant::now();
+    let reps = 10;
+    for _ in 0..reps {
+        let (delta, _) = dde.characteristic(black_box(s));
+        black_box(delta.svd(false, false).singular_values.min());
+        for m in std::iter::once(&dde.a0).chain(dde.delayed.iter().map(|(_, a)| a)) {
+            black_box(m.clone().svd(false, false).singular_values.max());
+        }
+    }
+    let svd = start.elapsed() / reps;
+    println!(
+        "    unit costs at d = {}: Delta(s) + LU solve (one Newton step / contour node) {lu:.3?}; \
+         one residual (complex SVD of Delta + real SVDs of A0, A1 for the norms) {svd:.3?}",
+        dde.dim()
+    );
 }
 
 /// 2. One spectrum of the 50-DOF chain (window 0.1).
@@ -329,9 +378,16 @@ fn chain50_spectrum(c: &mut Criterion) {
             break; // rightmost() stops at the first size whose QR fails
         }
     }
+    if full {
+        refinement_costs(&dde, window, abscissa, &sizes);
+    }
+    let rest = if full {
+        "Newton / residual SVDs / argument-principle circles"
+    } else {
+        "the untimed larger eigenproblems, Newton / residual SVDs / argument-principle circles"
+    };
     println!(
-        "    {} collocation eigenproblems: {eigen:.3?} of the call's {total:.3?} ({:.0}%); the rest {:.3?}",
-        if full { "all" } else { "the timed" },
+        "    collocation eigenproblems timed: {eigen:.3?} of the call's {total:.3?} ({:.0}%); the rest ({rest}) {:.3?}",
         100.0 * eigen.as_secs_f64() / total.as_secs_f64(),
         total.saturating_sub(eigen),
     );
@@ -348,7 +404,8 @@ fn chain50_spectrum(c: &mut Criterion) {
     }
     // The largest collocation eigen-decomposition that converges, alone.
     if let Some(&(n, t, _)) = timed.iter().filter(|(_, t, ok)| *ok && *t <= Duration::from_secs(10)).max_by_key(|(n, _, _)| *n) {
-        // Flat sampling, about one iteration per sample.
+        // Flat sampling, one iteration per sample (criterion warns that 10
+        // samples need a little more than the target time; that is intended).
         group.measurement_time(t.mul_f64(9.0).max(Duration::from_secs(3)));
         group.bench_function(format!("collocation_eigenvalues_N{n}_size{}", dde.dim() * (n + 1)), |b| {
             b.iter(|| collocation::approximate_roots(black_box(&dde), n).expect("eigenvalues"));
