@@ -24,7 +24,7 @@ pub(crate) fn nodes(n: usize) -> Vec<f64> {
 pub(crate) fn differentiation(x: &[f64]) -> DMatrix<f64> {
     let n = x.len() - 1;
     let c = |j: usize| if j == 0 || j == n { 2.0 } else { 1.0 };
-    let sign = |k: usize| if k % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = |k: usize| if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     let mut d = DMatrix::zeros(n + 1, n + 1);
     for i in 0..=n {
         for j in 0..=n {
@@ -47,7 +47,7 @@ fn interpolation_row(x: &[f64], t: f64) -> Vec<f64> {
         return row;
     }
     let weight =
-        |j: usize| (if j % 2 == 0 { 1.0 } else { -1.0 }) * if j == 0 || j == n { 0.5 } else { 1.0 };
+        |j: usize| (if j.is_multiple_of(2) { 1.0 } else { -1.0 }) * if j == 0 || j == n { 0.5 } else { 1.0 };
     let terms: Vec<f64> = (0..=n).map(|j| weight(j) / (t - x[j])).collect();
     let total: f64 = terms.iter().sum();
     terms.iter().map(|v| v / total).collect()
