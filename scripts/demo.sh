@@ -62,7 +62,8 @@ done
 
 step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, no noise"
 "$PDP" simulate --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
-    --controller controllers/dip-cart-lqr.toml --initial 0.05,0.05 --duration 10 --out out/fig7.svg
+    --controller controllers/dip-cart-pdp-optimized.toml --controller controllers/dip-cart-lqr.toml \
+    --initial 0.05,0.05 --duration 10 --out out/fig7.svg
 
 if command -v rsvg-convert >/dev/null 2>&1; then
     for f in out/*.svg; do rsvg-convert -w 1000 "$f" -o "${f%.svg}.png"; done

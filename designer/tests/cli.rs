@@ -159,3 +159,22 @@ fn bad_input_is_one_line_and_exit_2() {
     bad(&["linearize"], &["--plant"]);
     let _ = std::fs::remove_dir_all(Path::new(&base).parent().expect("dir"));
 }
+
+#[test]
+fn simulate_checks_fig3_and_refuses_a_fractional_delay() {
+    let controller = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let v = json(&[
+        "simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller,
+        "--initial", "0.1,-0.1", "--duration", "5", "--format", "json",
+    ]);
+    let last = v[0]["final_deviation"].as_f64().expect("final deviation");
+    println!("final max|theta| after 5 s: {last} (Fig. 3: < 1e-3)");
+    assert!(last < 1e-3);
+    assert_eq!(v[0]["samples"], 5001);
+    // 0.1 s is 33.3 ticks at 333 Hz: the delay line cannot hold it exactly.
+    bad(
+        &["simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller, "--initial", "0.1,-0.1", "--rate", "333"],
+        &["manipulator-paper.toml", "not a whole number of ticks"],
+    );
+    bad(&["simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller, "--initial", "0.1"], &["--initial", "2 coordinates"]);
+}

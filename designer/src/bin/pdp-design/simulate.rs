@@ -71,7 +71,9 @@ fn figure(runs: &[(PathBuf, Trajectory)], names: &[String], plant: &str) -> Stri
         let stem = path.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
         for (i, name) in names.iter().enumerate() {
             let points: Vec<(f64, f64)> = t.time.iter().zip(&t.position).map(|(s, q)| (*s, q[i])).collect();
-            let style = if r == 0 { LineStyle::solid(&series_color(i), 1.8) } else { LineStyle::dashed(&series_color(i), 1.8) };
+            // One colour per (controller, coordinate); later controllers dashed.
+            let color = series_color(r * names.len() + i);
+            let style = if r == 0 { LineStyle::solid(&color, 1.8) } else { LineStyle::dashed(&color, 1.8) };
             fig.line(&points, &style, Some(&format!("{name} ({stem})")));
         }
     }
