@@ -32,7 +32,7 @@ use designer::lyapunov::{self, lyap};
 use designer::mode::ModalEquation;
 use designer::spectrum::{Dde, SpectrumOptions, collocation, rightmost};
 use designer::sweep::{SweepOptions, tau_sweep};
-use nalgebra::{DMatrix, dmatrix};
+use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -43,29 +43,14 @@ const SEED: u64 = 2008;
 // Systems
 // ---------------------------------------------------------------------------
 
-/// K̃ of Eq. (55) (Table 1, as printed in §4.2).
-fn k_tilde() -> DMatrix<f64> {
-    dmatrix![-73.48748611, 19.35811443; 39.98583803, -39.35662109]
-}
+#[path = "../tests/common/paper_dip.rs"]
+mod paper_dip;
 
-/// B̃ of Eq. (55).
-fn b_tilde() -> DMatrix<f64> {
-    dmatrix![5.52340527; -0.06420581]
-}
+use paper_dip::{b_tilde, k_tilde};
 
-/// The DIP under `u = -Kp θ - Kdp (θ - θ(t - τ))`, Kp of Eq. (62),
-/// Kdp = [13.4, -22.5], τ = 0.14 s: `θ'' + (K̃ + B̃ (Kp + Kdp)) θ - B̃ Kdp θ(t - τ) = 0`.
+/// The paper's DIP loop at its chosen delay, tau = 0.14 s.
 fn dip_closed_loop() -> DelayedSecondOrder {
-    let (k, b) = (k_tilde(), b_tilde());
-    let kp = dmatrix![41.0562, -32.4579];
-    let kdp = dmatrix![13.4, -22.5];
-    DelayedSecondOrder {
-        mass: DMatrix::identity(2, 2),
-        damping: DMatrix::zeros(2, 2),
-        stiffness: &k + &b * (&kp + &kdp),
-        delayed_stiffness: -(&b * &kdp),
-        tau: 0.14,
-    }
+    paper_dip::closed_loop(0.14)
 }
 
 /// Eq. (58): `A_s = [[0, I], [-K̃, 0]]`, `B_s = [0; B̃]`.

@@ -4,6 +4,9 @@
 //! Eqs. (57)-(62) on the double inverted pendulum, error cases, and a
 //! 100-state problem.
 
+#[path = "common/paper_dip.rs"]
+mod paper_dip;
+
 use std::time::Instant;
 
 use designer::care::{self, CareError, care, lqr};
@@ -162,8 +165,7 @@ fn lyap_closed_forms() {
 #[test]
 fn eq62_suboptimal_position_gain() {
     // θ'' + K̃ θ = B̃ ẍ (Eq. 55) with K̃ = M⁻¹K and B̃ from Eq. (56), Table 1.
-    let k_tilde = dmatrix![-73.48748611, 19.35811443; 39.98583803, -39.35662109];
-    let b_tilde = dmatrix![5.52340527; -0.06420581];
+    let (k_tilde, b_tilde) = (paper_dip::k_tilde(), paper_dip::b_tilde());
     // Eq. (58): A_s = [[0, I], [−K̃, 0]], B_s = [0; B̃].
     let mut a_s = DMatrix::<f64>::zeros(4, 4);
     a_s.view_mut((0, 2), (2, 2)).copy_from(&DMatrix::identity(2, 2));

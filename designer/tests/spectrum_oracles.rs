@@ -5,6 +5,10 @@
 //! complex pair becomes two real roots (checked against Newton on the closed
 //! form of `det Delta`).
 
+#[path = "common/paper_dip.rs"]
+mod paper_dip;
+
+use designer::closed_loop::DelayedSecondOrder;
 use designer::spectrum::{C64, Dde, Spectrum, SpectrumOptions, roots_right_of, rightmost};
 use nalgebra::{DMatrix, dmatrix};
 
@@ -254,13 +258,7 @@ fn two_distinct_real_roots_close_together() {
 /// `tau* +- 10^-k`, where the two real roots are as close as `1e-6`.
 #[test]
 fn fig6_cusp_where_a_complex_pair_becomes_two_real_roots() {
-    use designer::closed_loop::DelayedSecondOrder;
-    let k_plant = dmatrix![-73.48748611, 19.35811443; 39.98583803, -39.35662109];
-    let b = nalgebra::dvector![5.52340527, -0.06420581];
-    let kp = nalgebra::RowDVector::from_row_slice(&[41.0562, -32.4579]);
-    let kdp = nalgebra::RowDVector::from_row_slice(&[13.4, -22.5]);
-    let stiffness = &k_plant + &b * (&kp + &kdp);
-    let delayed_stiffness = -(&b * &kdp);
+    let DelayedSecondOrder { stiffness, delayed_stiffness, .. } = paper_dip::closed_loop(0.0);
     let arr = |m: &DMatrix<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
     let det = |tau: f64| second_order_det(arr(&stiffness), arr(&delayed_stiffness), tau);
     // The cusp: f = f' = 0 in (sigma, tau), by Newton (d/dtau by differences).

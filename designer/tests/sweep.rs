@@ -7,22 +7,20 @@ use std::time::Instant;
 use designer::closed_loop::DelayedSecondOrder;
 use designer::spectrum::{C64, SpectrumError, rightmost};
 use designer::sweep::{Sweep, SweepError, SweepOptions, best_tau, tau_sweep};
-use nalgebra::{DMatrix, dmatrix};
+use nalgebra::DMatrix;
 
-/// Eq. (55) with Table 1 (K~, B~ as printed in §4.2), Kp of Eq. (62) and
-/// Kdp = [13.4, -22.5]: K = K~ + B~ (Kp + Kdp), K_d = -B~ Kdp.
+#[path = "common/paper_dip.rs"]
+mod paper_dip;
+
+/// The paper's DIP loop (delay given per call).
 fn dip() -> DelayedSecondOrder {
-    let k = dmatrix![-73.48748611, 19.35811443; 39.98583803, -39.35662109];
-    let b = dmatrix![5.52340527; -0.06420581];
-    let kp = dmatrix![41.0562, -32.4579];
-    let kdp = dmatrix![13.4, -22.5];
-    DelayedSecondOrder {
-        mass: DMatrix::identity(2, 2),
-        damping: DMatrix::zeros(2, 2),
-        stiffness: &k + &b * (&kp + &kdp),
-        delayed_stiffness: -(&b * &kdp),
-        tau: 0.0,
-    }
+    paper_dip::closed_loop(0.0)
+}
+
+/// `q'' + 4 q - q(t - tau) = 0`: a PDP mode whose stability switches back and forth.
+fn switching_mode() -> DelayedSecondOrder {
+    let one = |v: f64| DMatrix::from_element(1, 1, v);
+    DelayedSecondOrder { mass: one(1.0), damping: one(0.0), stiffness: one(4.0), delayed_stiffness: one(-1.0), tau: 0.0 }
 }
 
 /// The direct computation: `rightmost()` at this delay, retried with one
@@ -150,14 +148,7 @@ fn stability_switches_back_and_forth() {
     // at s = ±i sqrt(5) for tau = (2l + 1) pi / sqrt(5) (destabilizing) and at
     // s = ±i sqrt(3) for tau = 2 l pi / sqrt(3) (stabilizing): stable on
     // (0, 1.405), unstable to 3.628, stable again to 4.215, then unstable.
-    let one = |v: f64| DMatrix::from_element(1, 1, v);
-    let mode = DelayedSecondOrder {
-        mass: one(1.0),
-        damping: one(0.0),
-        stiffness: one(4.0),
-        delayed_stiffness: one(-1.0),
-        tau: 0.0,
-    };
+    let mode = switching_mode();
     // A narrower window than the default: at tau ~ 4 the root chains crowd
     // the strip Re > alpha - 1 and rightmost() slows to about a second.
     let options = SweepOptions {
@@ -314,14 +305,7 @@ fn missed_roots_are_corrected_and_backfilled() {
     // one near tau = 4.2, and almost no periodic checks: the check that
     // finds it counts a correction and continues it back over the points
     // continuation had made, so every point is still exact.
-    let one = |v: f64| DMatrix::from_element(1, 1, v);
-    let mode = DelayedSecondOrder {
-        mass: one(1.0),
-        damping: one(0.0),
-        stiffness: one(4.0),
-        delayed_stiffness: one(-1.0),
-        tau: 0.0,
-    };
+    let mode = switching_mode();
     let options = SweepOptions {
         window: 0.02,
         check_every: 1000,
