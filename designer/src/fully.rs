@@ -147,8 +147,9 @@ pub fn design_fully(
             kdp: kdp[j],
             tau,
         };
-        let abscissa = equation.rightmost(0.0, options)?.abscissa();
-        let stable = equation.unstable_roots(options)?.unstable_count() == 0;
+        // The rightmost roots decide both: any root with Re >= 0 is among them.
+        let rightmost = equation.rightmost(0.0, options)?;
+        let (abscissa, stable) = (rightmost.abscissa(), rightmost.unstable_count() == 0);
         modes.push(ModeDesign { equation, stable, lemma1_stable: equation.lemma1_stable(), abscissa });
     }
     let physical = |g: &[f64]| {
