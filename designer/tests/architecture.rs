@@ -1,7 +1,8 @@
 //! The dependency direction of README's architecture table, checked on the
 //! workspace's own manifests (`cargo metadata`): libraries never reach the
 //! processes, nothing real-time reaches rerun, and the designer never
-//! touches IPC.
+//! touches IPC (iceoryx2 is optional in `wire`, behind its `bus` feature,
+//! and the designer does not turn that feature on).
 
 use std::process::Command;
 
@@ -10,12 +11,12 @@ use serde_json::Value;
 /// (crate, what it may depend on among workspace crates and the heavy
 /// runtime crates).
 const ALLOWED: &[(&str, &[&str])] = &[
-    ("wire", &[]),
+    ("wire", &["iceoryx2"]),
     ("models", &["wire"]),
     ("designer", &["wire", "models"]),
-    ("plant-proc", &["wire", "models", "iceoryx2"]),
-    ("noise-proc", &["wire", "iceoryx2"]),
-    ("controller-proc", &["wire", "models", "iceoryx2"]),
+    ("plant-proc", &["wire", "models"]),
+    ("noise-proc", &["wire"]),
+    ("controller-proc", &["wire"]),
     ("recorder", &["wire", "models", "iceoryx2", "rerun"]),
 ];
 
@@ -45,6 +46,13 @@ fn dependencies_point_the_right_way() {
             let dev = d["kind"].as_str() == Some("dev");
             if WATCHED.contains(&dep) && !dev {
                 assert!(allowed.contains(&dep), "{name} must not depend on {dep} (README, Architecture)");
+            }
+            if name == "wire" && dep == "iceoryx2" {
+                assert_eq!(d["optional"], true, "wire's iceoryx2 must stay behind the `bus` feature");
+            }
+            let features = d["features"].as_array().expect("features");
+            if ["wire", "models", "designer"].contains(&name) && dep == "wire" {
+                assert!(!features.iter().any(|f| f == "bus"), "{name} must not turn on wire's bus feature");
             }
         }
     }

@@ -37,9 +37,9 @@ fn o4_sensitivities_at_zero_delay() {
 /// nearest `s0` at `tau = h` (the root is analytic in tau at 0+).
 fn finite_difference(plant: &LinearPlant, kp: &DMatrix<f64>, kdp: &DMatrix<f64>, s0: C64) -> C64 {
     let h = 1e-6;
-    let dde = closed_loop(plant, kp, kdp, h).to_dde().unwrap();
-    let spectrum = roots_right_of(&dde, s0.re - 0.5, &SpectrumOptions::default()).unwrap();
-    let near = spectrum.roots.iter().min_by(|a, b| (a.s - s0).norm().total_cmp(&(b.s - s0).norm())).unwrap();
+    let dde = closed_loop(plant, kp, kdp, h).to_dde().expect("valid loop");
+    let spectrum = roots_right_of(&dde, s0.re - 0.5, &SpectrumOptions::default()).expect("spectrum");
+    let near = spectrum.roots.iter().min_by(|a, b| (a.s - s0).norm().total_cmp(&(b.s - s0).norm())).expect("a root");
     (near.s - s0) / h
 }
 

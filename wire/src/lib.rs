@@ -15,6 +15,7 @@
 
 mod controller_file;
 mod error;
+pub mod law;
 mod matrix;
 mod plant_file;
 
@@ -25,3 +26,8 @@ pub use plant_file::{
     DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign,
     TwoLinkParams,
 };
+
+#[cfg(feature = "bus")]
+pub mod bus;
+#[cfg(feature = "cli")]
+pub mod cli;

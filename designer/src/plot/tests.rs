@@ -126,7 +126,7 @@ fn sample_chart() -> Figure {
         let above: usize = (0..5).map(|j| usize::from(if j % 2 == 0 { y > line_j(j, x) } else { y < line_j(j, x) })).sum();
         match above { 0 => 2, a if a % 2 == 1 && y > 0.0 && a < 5 => 0, a => a }
     };
-    fig.cells(&xs, &ys, |i, j| Some(count(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1]))).map(count_color));
+    fig.cells(&xs, &ys, |i, j| Some(count_color(count(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1])))));
     for j in 0..5 {
         let pts: Vec<Point> = [kp.0, kp.1].iter().map(|&x| (x, line_j(j, x))).collect();
         fig.line(&pts, &LineStyle::solid("#333333", 1.2), None);

@@ -240,7 +240,7 @@ mod tests {
         let dde = Dde { a0, delayed: vec![] };
         let x = moments_of(&dde, C64::new(-1.0, 0.0), 1e-2).expect("moments");
         let mut got = resolve(&dde, &x, 0);
-        got.sort_by(|a, b| a.1.cmp(&b.1));
+        got.sort_by_key(|a| a.1);
         assert_eq!(got.len(), 2, "{got:?}");
         assert!(got[0].1 == 1 && (got[0].0 - C64::new(-1.0 + 1e-3, 0.0)).norm() < 1e-14, "{got:?}");
         assert!(got[1].1 == 2 && (got[1].0 + 1.0).norm() < 1e-12, "{got:?}");
