@@ -1,0 +1,68 @@
+//! What a domain leaves on disk, and removing it once every process of the
+//! domain has ended.
+#![allow(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+
+use iceoryx2::prelude::*;
+
+use super::{BusError, Domain};
+
+/// The directories iceoryx2 0.10 writes to on Linux.
+const ROOTS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
+
+/// Every file of `domain` (its prefix) under `/dev/shm` and `/tmp/iceoryx2`.
+pub fn files_of(domain: &Domain) -> Vec<PathBuf> {
+    let prefix = domain.prefix();
+    let mut found = Vec::new();
+    for root in ROOTS {
+        collect(Path::new(root), &prefix, &mut found);
+    }
+    found.sort();
+    found
+}
+
+fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            collect(&path, prefix, found);
+        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path);
+        }
+    }
+}
+
+/// Removes what dead processes of `domain` left behind and then the domain's
+/// management segment (which iceoryx2 keeps by design). Refuses while a
+/// process of the domain is alive. Returns the files that remain (none on
+/// success).
+pub fn remove_leftovers(domain: &Domain) -> Result<Vec<PathBuf>, BusError> {
+    let config = domain.config();
+    let mut alive = 0;
+    let mut dead = Vec::new();
+    Node::<ipc::Service>::list(&config, |state| {
+        match state {
+            NodeState::Alive(_) => alive += 1,
+            NodeState::Dead(view) => dead.push(view),
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| BusError::new("list nodes", e))?;
+    if alive > 0 {
+        return Err(BusError::message(
+            "cleanup",
+            format!("{alive} process(es) of domain {:?} are still running", domain.name()),
+        ));
+    }
+    for view in dead {
+        view.try_remove_stale_resources().map_err(|e| BusError::new("remove stale resources", e))?;
+    }
+    // SAFETY: no process of this domain is alive (checked above), which is
+    // the condition iceoryx2 states for removing the management segment.
+    unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) }
+        .map_err(|e| BusError::new("remove management segment", e))?;
+    Ok(files_of(domain))
+}

@@ -1,0 +1,52 @@
+//! Start-up: the plant (the clock master) publishes tick 0 only when the
+//! whole set is connected. Each consumer creates its inlet before its outlet,
+//! so a publisher on a process's output topic means that process is
+//! listening on its input.
+
+use std::time::{Duration, Instant};
+
+use super::port::{COMMAND, MEASUREMENT, SENSOR};
+use super::{Bus, BusError, os};
+
+/// Who must be connected before the first tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Expected {
+    /// Subscribers of the measurement besides noise-proc (a recorder).
+    pub extra_measurement_subscribers: usize,
+}
+
+/// Waits (polling every 2 ms: start-up only, never in the loop) until
+/// noise-proc and controller-proc are connected, and the extra subscribers
+/// too. Fails after `timeout` or on SIGINT/SIGTERM, naming who is missing.
+pub fn await_stack(bus: &Bus, expected: Expected, timeout: Duration) -> Result<(), BusError> {
+    let start = Instant::now();
+    loop {
+        let (noise, _) = bus.peers(SENSOR)?;
+        let (controller, _) = bus.peers(COMMAND)?;
+        let (_, listeners) = bus.peers(MEASUREMENT)?;
+        let want = 1 + expected.extra_measurement_subscribers;
+        let mut missing = Vec::new();
+        if noise == 0 {
+            missing.push("noise-proc".to_owned());
+        }
+        if controller == 0 {
+            missing.push("controller-proc".to_owned());
+        }
+        if listeners < want {
+            missing.push(format!("{} of {want} measurement subscribers", want - listeners));
+        }
+        if missing.is_empty() {
+            return Ok(());
+        }
+        if os::termination_requested() {
+            return Err(BusError::message("start-up", "interrupted while waiting for the other processes"));
+        }
+        if start.elapsed() >= timeout {
+            return Err(BusError::message(
+                "start-up",
+                format!("after {:.1} s still waiting for {} in domain {:?}", timeout.as_secs_f64(), missing.join(", "), bus.domain().name()),
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

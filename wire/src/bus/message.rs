@@ -1,0 +1,167 @@
+//! The messages on the bus: plain `#[repr(C)]` structs, fixed capacity, no
+//! pointers, each with an explicit iceoryx2 type name (so two binaries agree
+//! on it). Every sample carries its tick, the simulated time and a monotonic
+//! timestamp of each hop, so latency and staleness are measured, not guessed.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// The most coordinates a message can carry.
+pub const MAX_COORDINATES: usize = 8;
+/// The most inputs a message can carry.
+pub const MAX_INPUTS: usize = 8;
+
+/// `StateSample::flags`: the last sample of the run; no command is expected
+/// for it, and consumers exit after it.
+pub const FLAG_END_OF_RUN: u32 = 1;
+
+/// `CLOCK_MONOTONIC` timestamps, ns, of each hop of one tick (0: not yet).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pdp::HopStamps")]
+pub struct HopStamps {
+    /// The plant published the measurement.
+    pub plant_publish_ns: u64,
+    /// The noise injector published the sensor sample.
+    pub noise_publish_ns: u64,
+    /// The controller published the command.
+    pub command_publish_ns: u64,
+}
+
+/// A state `(q, q')` at tick `seq`: the plant's measurement (true state) or
+/// the sensor sample (with noise).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pdp::StateSample")]
+pub struct StateSample {
+    /// Tick number k.
+    pub seq: u64,
+    /// Simulated time `k / rate`, ns.
+    pub sim_time_ns: u64,
+    /// Coordinates n in use.
+    pub dof: u32,
+    /// [`FLAG_END_OF_RUN`] or 0.
+    pub flags: u32,
+    /// Positions q (the first `dof`).
+    pub q: [f64; MAX_COORDINATES],
+    /// Velocities q' (the first `dof`).
+    pub qd: [f64; MAX_COORDINATES],
+    /// Hop timestamps.
+    pub stamps: HopStamps,
+}
+
+impl StateSample {
+    /// Tick `seq` at `sim_time_ns` with state `(q, qd)` (n = `q.len()` <=
+    /// [`MAX_COORDINATES`]).
+    pub fn new(seq: u64, sim_time_ns: u64, q: &[f64], qd: &[f64]) -> Self {
+        let mut s = Self {
+            seq,
+            sim_time_ns,
+            dof: q.len() as u32,
+            flags: 0,
+            q: [0.0; MAX_COORDINATES],
+            qd: [0.0; MAX_COORDINATES],
+            stamps: HopStamps::default(),
+        };
+        s.q[..q.len()].copy_from_slice(q);
+        s.qd[..qd.len()].copy_from_slice(qd);
+        s
+    }
+
+    /// The positions in use.
+    pub fn positions(&self) -> &[f64] {
+        &self.q[..self.dof as usize]
+    }
+
+    /// The velocities in use.
+    pub fn velocities(&self) -> &[f64] {
+        &self.qd[..self.dof as usize]
+    }
+
+    /// Whether this is the last sample of the run.
+    pub fn is_end_of_run(&self) -> bool {
+        self.flags & FLAG_END_OF_RUN != 0
+    }
+}
+
+/// The command `u_k` for tick `seq`.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pdp::Command")]
+pub struct Command {
+    /// The tick of the sample it answers.
+    pub seq: u64,
+    /// That sample's simulated time, ns.
+    pub sim_time_ns: u64,
+    /// Inputs m in use.
+    pub inputs: u32,
+    /// Reserved (0).
+    pub reserved: u32,
+    /// u (the first `inputs`).
+    pub u: [f64; MAX_INPUTS],
+    /// Hop timestamps, copied from the sample and completed.
+    pub stamps: HopStamps,
+}
+
+impl Command {
+    /// The command `u` answering `sample`.
+    pub fn answering(sample: &StateSample, u: &[f64]) -> Self {
+        let mut c = Self {
+            seq: sample.seq,
+            sim_time_ns: sample.sim_time_ns,
+            inputs: u.len() as u32,
+            reserved: 0,
+            u: [0.0; MAX_INPUTS],
+            stamps: sample.stamps,
+        };
+        c.u[..u.len()].copy_from_slice(u);
+        c
+    }
+
+    /// The inputs in use.
+    pub fn input(&self) -> &[f64] {
+        &self.u[..self.inputs as usize]
+    }
+}
+
+/// What happened at the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum EventKind {
+    /// The command for tick `seq` had not arrived by the next tick.
+    DeadlineMiss = 1,
+    /// The run ended after tick `seq`.
+    EndOfRun = 2,
+}
+
+/// A plant event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pdp::PlantEvent")]
+pub struct PlantEvent {
+    /// The tick it concerns.
+    pub seq: u64,
+    /// That tick's simulated time, ns.
+    pub sim_time_ns: u64,
+    /// An [`EventKind`] as `u32`.
+    pub kind: u32,
+    /// Reserved (0).
+    pub reserved: u32,
+    /// `CLOCK_MONOTONIC` time of the event, ns.
+    pub at_ns: u64,
+}
+
+impl PlantEvent {
+    /// Event `kind` at tick `seq`.
+    pub fn new(kind: EventKind, seq: u64, sim_time_ns: u64, at_ns: u64) -> Self {
+        Self { seq, sim_time_ns, kind: kind as u32, reserved: 0, at_ns }
+    }
+
+    /// The kind, if known.
+    pub fn kind(&self) -> Option<EventKind> {
+        match self.kind {
+            1 => Some(EventKind::DeadlineMiss),
+            2 => Some(EventKind::EndOfRun),
+            _ => None,
+        }
+    }
+}

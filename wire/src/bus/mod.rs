@@ -1,0 +1,46 @@
+//! The bus between the stack's processes (feature `bus`): iceoryx2 0.10
+//! publish-subscribe, one service per stream, each paired with an event
+//! service of the same name ("publish, then notify").
+//!
+//! - [`message`]: the message types, `#[repr(C)]`, fixed capacity.
+//! - [`port`]: the topics and their two ends, [`Outlet`] and [`Inlet`].
+//! - [`Domain`]: `--domain NAME`, the iceoryx2 prefix that keeps stacks apart.
+//! - [`os`]: the clock (absolute-deadline sleeping, timer slack), `--rt`,
+//!   termination signals, resource usage.
+//! - [`handshake`]: the plant's start-up wait for the whole set.
+//! - [`cleanup`]: a domain's files, and removing them after a run.
+//! - [`relay`]: the loop of a process between two topics.
+
+pub mod args;
+pub mod cleanup;
+mod domain;
+pub mod handshake;
+pub mod message;
+pub mod os;
+pub mod port;
+pub mod relay;
+
+use std::fmt;
+
+pub use domain::{DEFAULT_DOMAIN, Domain};
+pub use port::{Bus, Inlet, Outlet, Topic};
+
+/// A bus operation failed: which one (a topic name or a step), and why.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what}: {message}")]
+pub struct BusError {
+    /// The topic or step.
+    pub what: String,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl BusError {
+    fn new(what: &str, err: impl fmt::Debug) -> Self {
+        Self { what: what.to_owned(), message: format!("{err:?}") }
+    }
+
+    fn message(what: &str, message: impl Into<String>) -> Self {
+        Self { what: what.to_owned(), message: message.into() }
+    }
+}

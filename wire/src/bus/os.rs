@@ -1,0 +1,122 @@
+//! The operating-system calls of the stack, in one place: the monotonic clock,
+//! absolute-deadline sleeping, timer slack, real-time scheduling, memory
+//! locking, termination signals, resource usage.
+#![allow(unsafe_code)]
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `CLOCK_MONOTONIC` now, ns: the time base of every hop timestamp (shared by
+/// all processes of the machine).
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleeps until `CLOCK_MONOTONIC` reaches `deadline_ns` (absolute, so the
+/// work time and the wake latency of one tick do not drift the next). Returns
+/// early (false) if a signal interrupts it.
+pub fn sleep_until_ns(deadline_ns: u64) -> bool {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: `ts` is a valid timespec; the remainder pointer may be null with TIMER_ABSTIME.
+    let rc = unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
+    rc == 0
+}
+
+/// Sets this thread's timer slack to 1 ns (the default, 50 us, would make
+/// every 1 kHz wake-up about 50 us late). Returns whether it took.
+pub fn minimize_timer_slack() -> bool {
+    // SAFETY: PR_SET_TIMERSLACK takes one unsigned long argument; no memory is passed.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) == 0 }
+}
+
+/// What `--rt` obtained.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RealtimeReport {
+    /// `SCHED_FIFO` was granted (else the error).
+    pub fifo: Result<i32, String>,
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)` was granted (else the error).
+    pub locked: Result<(), String>,
+}
+
+/// Tries `SCHED_FIFO` at `priority` and `mlockall`; either may be refused
+/// (no CAP_SYS_NICE, RLIMIT_MEMLOCK), which is reported, not fatal.
+pub fn try_realtime(priority: i32) -> RealtimeReport {
+    let param = libc::sched_param { sched_priority: priority };
+    // SAFETY: pid 0 is this thread; `param` is a valid sched_param.
+    let fifo = if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        Ok(priority)
+    } else {
+        Err(std::io::Error::last_os_error().to_string())
+    };
+    // SAFETY: mlockall takes flags only.
+    let locked = if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error().to_string())
+    };
+    RealtimeReport { fifo, locked }
+}
+
+static TERMINATION: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_termination(_: libc::c_int) {
+    TERMINATION.store(true, Ordering::SeqCst);
+}
+
+/// Installs SIGINT and SIGTERM handlers that only set a flag (without
+/// `SA_RESTART`, so a blocking wait returns and the loop sees the flag).
+pub fn catch_termination() {
+    // SAFETY: the handler only stores to an atomic (async-signal-safe); the
+    // sigaction struct is zero-initialised and then filled in.
+    unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_termination as extern "C" fn(libc::c_int) as usize;
+        libc::sigemptyset(&mut action.sa_mask);
+        for signal in [libc::SIGINT, libc::SIGTERM] {
+            libc::sigaction(signal, &action, std::ptr::null_mut());
+        }
+    }
+}
+
+/// Whether SIGINT or SIGTERM arrived since [`catch_termination`].
+pub fn termination_requested() -> bool {
+    TERMINATION.load(Ordering::SeqCst)
+}
+
+/// This process's resource usage so far.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Usage {
+    /// User plus system CPU time, s.
+    pub cpu_s: f64,
+    /// Page faults that needed I/O.
+    pub major_faults: u64,
+    /// Minor page faults.
+    pub minor_faults: u64,
+    /// Voluntary context switches (blocking waits).
+    pub voluntary_switches: u64,
+    /// Involuntary context switches (preemptions).
+    pub involuntary_switches: u64,
+}
+
+/// `getrusage(RUSAGE_SELF)`.
+pub fn usage() -> Usage {
+    // SAFETY: `ru` is a valid, writable rusage.
+    let ru = unsafe {
+        let mut ru: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut ru);
+        ru
+    };
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Usage {
+        cpu_s: secs(ru.ru_utime) + secs(ru.ru_stime),
+        major_faults: ru.ru_majflt as u64,
+        minor_faults: ru.ru_minflt as u64,
+        voluntary_switches: ru.ru_nvcsw as u64,
+        involuntary_switches: ru.ru_nivcsw as u64,
+    }
+}

@@ -1,0 +1,107 @@
+//! The loop of a process between two topics (noise-proc, controller-proc):
+//! sleep until the input is notified, turn each waiting sample into an
+//! output, publish it; stop after the end-of-run sample, on SIGINT/SIGTERM,
+//! or when the input falls silent.
+
+use std::time::{Duration, Instant};
+
+use super::message::StateSample;
+use super::{BusError, Inlet, Outlet, os};
+
+/// How long the input may stay silent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Silence {
+    /// Before the first sample (the plant may start later).
+    pub startup: Duration,
+    /// Between samples, once running.
+    pub running: Duration,
+}
+
+/// Why the relay stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// The end-of-run sample came through.
+    EndOfRun,
+    /// SIGINT or SIGTERM.
+    Terminated,
+}
+
+/// What the relay did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Relayed {
+    /// Why it stopped.
+    pub stop: Stop,
+    /// Samples received.
+    pub received: u64,
+    /// Outputs published.
+    pub published: u64,
+}
+
+/// Runs `step` on every sample of `input` and publishes what it returns on
+/// `output` (`step` gets the sample; it stamps its own hop time).
+pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
+    input: &Inlet<StateSample>,
+    output: &Outlet<O>,
+    silence: Silence,
+    mut step: impl FnMut(&StateSample) -> Option<O>,
+) -> Result<Relayed, BusError> {
+    let mut done = Relayed { stop: Stop::Terminated, received: 0, published: 0 };
+    let mut last = Instant::now();
+    // A bounded wait, so a signal that lands just before the wait is seen.
+    let slice = Duration::from_millis(100);
+    loop {
+        if os::termination_requested() {
+            return Ok(done);
+        }
+        input.wait(slice)?;
+        let mut failure = None;
+        let mut end = false;
+        let got = input.drain(|sample| {
+            done.received += 1;
+            end |= sample.is_end_of_run();
+            if let Some(out) = step(sample) {
+                match output.publish(out) {
+                    Ok(_) => done.published += 1,
+                    Err(e) => failure = Some(e),
+                }
+            }
+        })?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        if end {
+            done.stop = Stop::EndOfRun;
+            return Ok(done);
+        }
+        if got > 0 {
+            last = Instant::now();
+        } else {
+            let limit = if done.received == 0 { silence.startup } else { silence.running };
+            if last.elapsed() > limit {
+                return Err(BusError::message(
+                    "input",
+                    format!("no sample for {:.1} s (is plant-proc running in this domain?)", limit.as_secs_f64()),
+                ));
+            }
+        }
+    }
+}
+
+/// The closing line of a process: what it did and the CPU it used.
+pub fn closing_line(program: &str, relayed: &Relayed, wall: Duration) -> String {
+    let usage = os::usage();
+    let wall_s = wall.as_secs_f64();
+    let stop = match relayed.stop {
+        Stop::EndOfRun => "end of run",
+        Stop::Terminated => "terminated",
+    };
+    format!(
+        "{program}: {stop}: {} samples in, {} out; cpu {:.3} s over {wall_s:.2} s ({:.1}% of one core); {} voluntary, {} involuntary context switches",
+        relayed.received,
+        relayed.published,
+        usage.cpu_s,
+        100.0 * usage.cpu_s / wall_s.max(1e-9),
+        usage.voluntary_switches,
+        usage.involuntary_switches
+    )
+}
