@@ -1,0 +1,90 @@
+//! `controller-proc`: runs a controller file from `pdp-design` on the sensor
+//! samples of a domain and publishes the commands. See `--help`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::Parser;
+use controller_proc::{Controller, Velocity};
+use wire::bus::args::BusArgs;
+use wire::bus::port::{COMMAND, SENSOR};
+use wire::bus::relay::{closing_line, relay};
+use wire::bus::{Bus, os};
+use wire::cli::{Failure, finish};
+use wire::law::{ControlLaw, DelayRounding};
+use wire::{ControllerFile, PlantFile};
+
+/// The controller process: u = -P q - D q(t - tau) (PDP) or u = -K [q; q']
+/// (LQR) on every sensor sample.
+#[derive(Debug, Parser)]
+#[command(version)]
+struct Args {
+    /// Controller file (`pdp-design ... --out`).
+    #[arg(long, value_name = "FILE")]
+    controller: PathBuf,
+    /// Plant file: the controller must fit it.
+    #[arg(long, value_name = "FILE")]
+    plant: PathBuf,
+    /// Tick rate, Hz (the plant's); tau must be a whole number of ticks.
+    #[arg(long, value_name = "HZ")]
+    rate: u32,
+    /// Round a delay that is not a whole number of ticks instead of refusing it.
+    #[arg(long)]
+    round_delay: bool,
+    /// LQR velocities: the sensor's, or a backward difference of positions.
+    #[arg(long, value_enum, default_value_t = Velocity::Sensor)]
+    velocity: Velocity,
+    /// Saturate every input to [-U, U].
+    #[arg(long, value_name = "U")]
+    saturation: Option<f64>,
+    #[command(flatten)]
+    bus: BusArgs,
+}
+
+fn main() -> ExitCode {
+    match wire::cli::parse::<Args>("controller-proc") {
+        Ok(args) => finish("controller-proc", run(&args)),
+        Err(code) => code,
+    }
+}
+
+fn run(args: &Args) -> Result<(), Failure> {
+    let start = Instant::now();
+    let controller = build(args)?;
+    let domain = args.bus.domain()?;
+    let silence = args.bus.silence()?;
+    os::catch_termination();
+    let bus = Bus::join(&domain, "controller").map_err(Failure::failed)?;
+    // Input before output: a command publisher tells the plant we listen.
+    let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
+    let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
+    let mut controller = controller;
+    let relayed = relay(&input, &output, silence, |sample| {
+        let mut command = controller.step(sample)?;
+        command.stamps.command_publish_ns = os::monotonic_ns();
+        Some(command)
+    })
+    .map_err(Failure::failed)?;
+    eprintln!("{}; {} sequence gaps", closing_line("controller-proc", &relayed, start.elapsed()), controller.gaps());
+    Ok(())
+}
+
+/// The controller of the files and flags, or the one-line reason it cannot run.
+fn build(args: &Args) -> Result<Controller, Failure> {
+    let file = ControllerFile::load(&args.controller)?;
+    let plant = PlantFile::load(&args.plant)?;
+    file.check_fits(&args.controller, plant.dof(), plant.inputs())?;
+    if args.rate == 0 {
+        return Err(Failure::input("--rate 0: must be a positive number of ticks per second"));
+    }
+    if let Some(u) = args.saturation
+        && !(u > 0.0 && u.is_finite())
+    {
+        return Err(Failure::input(format!("--saturation {u}: must be a positive number")));
+    }
+    let rounding = if args.round_delay { DelayRounding::Nearest } else { DelayRounding::Refuse };
+    let law = ControlLaw::new(&file, f64::from(args.rate), rounding)
+        .map_err(|e| Failure::input(format!("{}: pdp.tau_s: {e} (or pass --round-delay)", args.controller.display())))?;
+    Ok(Controller::new(law, f64::from(args.rate), args.velocity, args.saturation))
+}

@@ -1,0 +1,159 @@
+//! Band-limited white noise on the measurement (DESIGN.md, Noise): the
+//! common simulation block's definition. A noise power `P` (the height of the
+//! power spectral density) and a sample time `Ts` give independent Gaussian
+//! samples of variance `P / Ts`, each held for `Ts`.
+//!
+//! Reproducible by construction: sample `j` of channel `c` is a pure function
+//! of `(seed, c, j)`. The generator is ChaCha8 keyed by the seed, with the
+//! channel as its stream and the sample number as its position, so a
+//! lockstep run gives the same noise whatever the timing, and any sample can
+//! be recomputed on its own.
+
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use wire::bus::message::{MAX_COORDINATES, StateSample};
+
+/// One noise definition: power and sample time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandLimitedNoise {
+    seed: u64,
+    /// Standard deviation `sqrt(P / Ts)`.
+    sigma: f64,
+    sample_time_ns: u64,
+}
+
+impl BandLimitedNoise {
+    /// Noise of power `power` (>= 0) held for `sample_time_ns` (> 0).
+    pub fn new(power: f64, sample_time_ns: u64, seed: u64) -> Self {
+        Self { seed, sigma: (power / (sample_time_ns as f64 * 1e-9)).sqrt(), sample_time_ns }
+    }
+
+    /// The standard deviation of one sample, `sqrt(P / Ts)`.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// The noise of `channel` at simulated time `sim_time_ns`.
+    pub fn at(&self, channel: u64, sim_time_ns: u64) -> f64 {
+        self.sigma * standard_normal(self.seed, channel, sim_time_ns / self.sample_time_ns)
+    }
+}
+
+/// Sample `index` of a standard normal stream: Box-Muller on two 53-bit
+/// uniforms, which always takes four 32-bit words, so the position of sample
+/// `index` is `4 * index`.
+pub fn standard_normal(seed: u64, channel: u64, index: u64) -> f64 {
+    let mut rng = ChaCha8Rng::from_seed(key(seed));
+    rng.set_stream(channel);
+    rng.set_word_pos(4 * u128::from(index));
+    let u1 = ((rng.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64); // (0, 1]
+    let u2 = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64); // [0, 1)
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// A 256-bit ChaCha key from a 64-bit seed (SplitMix64, so nearby seeds give
+/// unrelated keys).
+fn key(seed: u64) -> [u8; 32] {
+    let mut state = seed;
+    let mut out = [0u8; 32];
+    for chunk in out.chunks_exact_mut(8) {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        chunk.copy_from_slice(&(z ^ (z >> 31)).to_le_bytes());
+    }
+    out
+}
+
+/// The noise-proc step: the sensor sample of a measurement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseInjector {
+    position: Option<BandLimitedNoise>,
+    velocity: Option<BandLimitedNoise>,
+}
+
+impl NoiseInjector {
+    /// Position noise of power `position_power` and velocity noise of power
+    /// `velocity_power`, both held for `sample_time_ns`. Power 0 leaves that
+    /// channel untouched (bit for bit).
+    pub fn new(position_power: f64, velocity_power: f64, sample_time_ns: u64, seed: u64) -> Self {
+        let make = |p: f64| (p > 0.0).then(|| BandLimitedNoise::new(p, sample_time_ns, seed));
+        Self { position: make(position_power), velocity: make(velocity_power) }
+    }
+
+    /// The measurement with noise added: position `i` on channel `i`,
+    /// velocity `i` on channel `MAX_COORDINATES + i`.
+    pub fn apply(&self, measurement: &StateSample) -> StateSample {
+        let mut sensor = *measurement;
+        let n = measurement.dof as usize;
+        let t = measurement.sim_time_ns;
+        if let Some(noise) = &self.position {
+            for i in 0..n {
+                sensor.q[i] += noise.at(i as u64, t);
+            }
+        }
+        if let Some(noise) = &self.velocity {
+            for i in 0..n {
+                sensor.qd[i] += noise.at((MAX_COORDINATES + i) as u64, t);
+            }
+        }
+        sensor
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moments(xs: &[f64]) -> (f64, f64) {
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (xs.len() - 1) as f64;
+        (mean, var)
+    }
+
+    /// Variance P / Ts: with 2e5 samples the standard error of the variance
+    /// is sqrt(2 / 2e5) = 0.3%, so 2% is a six-sigma band; the mean is within
+    /// six standard errors of 0.
+    #[test]
+    fn samples_have_variance_power_over_sample_time() {
+        let noise = BandLimitedNoise::new(1e-6, 1_000_000, 7);
+        let xs: Vec<f64> = (0..200_000u64).map(|j| noise.at(0, j * 1_000_000)).collect();
+        let (mean, var) = moments(&xs);
+        assert!((var / 1e-3 - 1.0).abs() < 0.02, "variance {var}");
+        assert!(mean.abs() < 6.0 * (1e-3f64 / 2e5).sqrt(), "mean {mean}");
+        // Fourth moment of a normal: 3 sigma^4 (Box-Muller, not a uniform).
+        let kurtosis = xs.iter().map(|x| x.powi(4)).sum::<f64>() / xs.len() as f64 / (var * var);
+        assert!((kurtosis - 3.0).abs() < 0.1, "kurtosis {kurtosis}");
+    }
+
+    /// Held for Ts; successive samples and distinct channels uncorrelated.
+    #[test]
+    fn samples_are_held_and_independent() {
+        let noise = BandLimitedNoise::new(1.0, 10_000_000, 3);
+        assert_eq!(noise.at(0, 0), noise.at(0, 9_999_999));
+        assert_ne!(noise.at(0, 0), noise.at(0, 10_000_000));
+        let n = 50_000u64;
+        let a: Vec<f64> = (0..n).map(|j| standard_normal(3, 0, j)).collect();
+        let b: Vec<f64> = (0..n).map(|j| standard_normal(3, 1, j)).collect();
+        let lag: f64 = a.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / n as f64;
+        let cross: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() / n as f64;
+        let bound = 6.0 / (n as f64).sqrt();
+        assert!(lag.abs() < bound && cross.abs() < bound, "lag {lag}, cross {cross}");
+    }
+
+    #[test]
+    fn same_seed_same_noise_other_seed_other_noise() {
+        assert_eq!(standard_normal(1, 2, 3), standard_normal(1, 2, 3));
+        assert_ne!(standard_normal(1, 2, 3), standard_normal(2, 2, 3));
+    }
+
+    #[test]
+    fn zero_power_passes_the_sample_through() {
+        let m = StateSample::new(5, 5_000_000, &[0.1, -0.0], &[1.0, 2.0]);
+        assert_eq!(NoiseInjector::new(0.0, 0.0, 1_000_000, 1).apply(&m), m);
+        let noisy = NoiseInjector::new(1e-6, 0.0, 1_000_000, 1).apply(&m);
+        assert_ne!(noisy.q, m.q);
+        assert_eq!(noisy.qd, m.qd);
+    }
+}

@@ -1,0 +1,115 @@
+//! The flags of `plant-proc`, and their validation (one line per problem,
+//! naming the flag or the file).
+
+use std::path::PathBuf;
+
+use models::Plant;
+use wire::PlantFile;
+use wire::bus::args::BusArgs;
+use wire::cli::Failure;
+
+/// How the plant keeps time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Absolute-deadline pacing at the tick rate; commands act from the
+    /// instant they arrived; late commands are deadline misses.
+    Wall,
+    /// Publish tick k, wait for command k, integrate: deterministic, as fast
+    /// as the processes go.
+    Lockstep,
+}
+
+/// The plant simulator and clock master of a stack.
+#[derive(Debug, clap::Parser)]
+#[command(version)]
+pub struct Args {
+    /// Plant file (`plants/*.toml`).
+    #[arg(long, value_name = "FILE")]
+    pub plant: PathBuf,
+    /// Ticks per second (must divide 1e9, so a period is whole nanoseconds).
+    #[arg(long, value_name = "HZ")]
+    pub rate: u32,
+    /// Simulated seconds to run.
+    #[arg(long, value_name = "S")]
+    pub duration: f64,
+    /// Wall-clock pacing or lockstep.
+    #[arg(long, value_enum)]
+    pub mode: Mode,
+    /// Initial positions q1,q2,... (velocities start at zero).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+    pub initial: Vec<f64>,
+    /// Write the run summary (JSON) here.
+    #[arg(long, value_name = "FILE.json")]
+    pub summary: Option<PathBuf>,
+    /// Write every tick's state and input (CSV) here.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Start of the steady-state window, simulated s (default: half the run).
+    #[arg(long, value_name = "S")]
+    pub window_start: Option<f64>,
+    /// RK4 steps per tick.
+    #[arg(long, default_value_t = 1)]
+    pub substeps: u32,
+    /// A name for this run, copied into the summary.
+    #[arg(long)]
+    pub label: Option<String>,
+    /// Try SCHED_FIFO and mlockall (wall mode), and say if refused.
+    #[arg(long)]
+    pub rt: bool,
+    #[command(flatten)]
+    pub bus: BusArgs,
+}
+
+/// The validated set-up of a run.
+#[derive(Debug)]
+pub struct Setup {
+    pub plant: Plant,
+    pub names: Vec<String>,
+    pub ticks: u64,
+    pub window_s: [f64; 2],
+}
+
+impl Args {
+    /// Checks every flag and the plant file.
+    pub fn setup(&self) -> Result<Setup, Failure> {
+        let file = PlantFile::load(&self.plant)?;
+        let plant = Plant::try_from_file(&file).map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?;
+        if self.rate == 0 || 1_000_000_000 % self.rate != 0 {
+            return Err(Failure::input(format!("--rate {}: must divide 1e9 (1000, 2000, 500, ...)", self.rate)));
+        }
+        if !(self.duration > 0.0) || !self.duration.is_finite() {
+            return Err(Failure::input(format!("--duration {}: must be a positive number of seconds", self.duration)));
+        }
+        let ticks = (self.duration * f64::from(self.rate)).round() as u64;
+        if ticks == 0 {
+            return Err(Failure::input(format!("--duration {}: shorter than one tick", self.duration)));
+        }
+        if self.initial.len() != plant.dof() {
+            return Err(Failure::input(format!(
+                "--initial: {} values given but {} has {} coordinates",
+                self.initial.len(),
+                self.plant.display(),
+                plant.dof()
+            )));
+        }
+        if let Some(v) = self.initial.iter().find(|v| !v.is_finite()) {
+            return Err(Failure::input(format!("--initial: {v} is not a finite number")));
+        }
+        if self.substeps == 0 {
+            return Err(Failure::input("--substeps 0: must be at least 1"));
+        }
+        let end = ticks as f64 / f64::from(self.rate);
+        let start = self.window_start.unwrap_or(end / 2.0);
+        if !(start >= 0.0 && start < end) {
+            return Err(Failure::input(format!("--window-start {start}: must be in [0, {end}) s")));
+        }
+        for (flag, path) in [("--summary", &self.summary), ("--trace", &self.trace)] {
+            if let Some(p) = path
+                && p.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir())
+            {
+                return Err(Failure::input(format!("{flag} {}: its folder does not exist", p.display())));
+            }
+        }
+        Ok(Setup { names: plant.coordinates(), plant, ticks, window_s: [start, end] })
+    }
+}

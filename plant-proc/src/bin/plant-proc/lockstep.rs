@@ -1,0 +1,63 @@
+//! Lockstep: publish tick k, sleep until command k arrives, integrate with
+//! it held over the tick. No clock: deterministic, and equal to the
+//! in-process loop.
+
+use std::time::{Duration, Instant};
+
+use plant_proc::run::Run;
+use plant_proc::sim::Switch;
+use wire::bus::message::{Command, MAX_INPUTS};
+use wire::bus::os;
+use wire::cli::Failure;
+
+use crate::ports::Ports;
+
+/// Runs `ticks` ticks; `silence` is how long a command may take.
+pub fn run(ports: &Ports, run: &mut Run, ticks: u64, silence: Duration) -> Result<(), Failure> {
+    let m = run.sim().plant().inputs();
+    for k in 0..ticks {
+        if os::termination_requested() {
+            return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
+        }
+        let published = ports.publish_measurement(run).map_err(Failure::failed)?;
+        let u = await_command(ports, run, k, m, silence)?;
+        let arrival = os::monotonic_ns();
+        run.stats_mut().command(k, arrival.saturating_sub(published), false);
+        run.close_tick(&[Switch::new(0, &u[..m])]);
+    }
+    Ok(())
+}
+
+/// Sleeps on the command topic until the command for tick `k` arrives.
+fn await_command(ports: &Ports, run: &mut Run, k: u64, m: usize, silence: Duration) -> Result<[f64; MAX_INPUTS], Failure> {
+    let since = Instant::now();
+    let mut found = None;
+    loop {
+        ports
+            .commands
+            .drain(|c: &Command| {
+                if c.seq != k {
+                    return; // a stale command of an earlier tick
+                }
+                if c.input().len() == m && c.input().iter().all(|v| v.is_finite()) {
+                    found = Some(c.u);
+                } else {
+                    run.stats_mut().rejected();
+                }
+            })
+            .map_err(Failure::failed)?;
+        if let Some(u) = found {
+            return Ok(u);
+        }
+        if os::termination_requested() {
+            return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
+        }
+        if since.elapsed() > silence {
+            return Err(Failure::failed(format!(
+                "no valid command for tick {k} within {:.1} s (is controller-proc running?)",
+                silence.as_secs_f64()
+            )));
+        }
+        ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)?;
+    }
+}

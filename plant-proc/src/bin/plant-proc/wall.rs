@@ -1,0 +1,93 @@
+//! Wall-clock mode: tick k+1 is due at `T0 + (k+1) / rate` (absolute
+//! deadlines, timer slack 1 ns). Waking at that deadline, the plant takes
+//! the commands that arrived since, integrates tick k applying each from the
+//! instant it was published (zero-order hold from arrival: the sample is in
+//! the plant's shared memory from then on), then publishes the measurement
+//! of tick k+1. A command not there by its deadline is a deadline miss.
+
+use std::collections::VecDeque;
+
+use plant_proc::run::Run;
+use plant_proc::sim::Switch;
+use wire::bus::message::{Command, EventKind};
+use wire::bus::os;
+use wire::cli::Failure;
+
+use crate::ports::Ports;
+
+/// Runs `ticks` ticks on the wall clock.
+pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Failure> {
+    if !os::minimize_timer_slack() {
+        eprintln!("plant-proc: could not set the timer slack to 1 ns; wake-ups will be ~50 us late");
+    }
+    if rt {
+        let report = os::try_realtime(80);
+        match (&report.fifo, &report.locked) {
+            (Ok(p), Ok(())) => eprintln!("plant-proc: --rt: SCHED_FIFO priority {p}, memory locked"),
+            _ => eprintln!("plant-proc: --rt: SCHED_FIFO {:?}, mlockall {:?} (refused parts run without)", report.fifo, report.locked),
+        }
+    }
+    let m = run.sim().plant().inputs();
+    let period = run.sim().period_ns();
+    // Commands drained but due in a later tick (the plant woke late), and
+    // this tick's switches: preallocated, so the loop does not allocate.
+    let mut pending: VecDeque<(u64, Command)> = VecDeque::with_capacity(256);
+    let mut switches: Vec<Switch> = Vec::with_capacity(256);
+    let t0 = os::monotonic_ns() + period;
+    sleep_until(t0)?;
+    ports.publish_measurement(run).map_err(Failure::failed)?;
+    for k in 0..ticks {
+        let start = t0 + k * period;
+        let deadline = start + period;
+        sleep_until(deadline)?;
+        let woke = os::monotonic_ns();
+        run.stats_mut().woke(woke.saturating_sub(deadline));
+        let mut on_time = false;
+        ports
+            .commands
+            .drain(|c: &Command| {
+                if c.input().len() != m || !c.input().iter().all(|v| v.is_finite()) {
+                    run.stats_mut().rejected();
+                    return;
+                }
+                let arrival = c.stamps.command_publish_ns.min(woke);
+                let due = t0 + (c.seq + 1) * period;
+                run.stats_mut().command(c.seq, arrival.saturating_sub(c.stamps.plant_publish_ns), arrival >= due);
+                on_time |= c.seq == k && arrival < deadline;
+                if pending.len() < pending.capacity() {
+                    pending.push_back((arrival, *c));
+                }
+            })
+            .map_err(Failure::failed)?;
+        switches.clear();
+        while let Some(&(arrival, c)) = pending.front() {
+            if arrival >= deadline {
+                break;
+            }
+            pending.pop_front();
+            switches.push(Switch::new(arrival.saturating_sub(start), c.input()));
+        }
+        if !on_time {
+            run.stats_mut().missed();
+            ports.event(run, EventKind::DeadlineMiss, k).map_err(Failure::failed)?;
+        }
+        run.close_tick(&switches);
+        if k + 1 < ticks {
+            ports.publish_measurement(run).map_err(Failure::failed)?;
+        }
+    }
+    Ok(())
+}
+
+/// Sleeps until `deadline_ns`; SIGINT/SIGTERM (during the sleep or the
+/// tick before it) ends the run.
+fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
+    loop {
+        if os::termination_requested() {
+            return Err(Failure::failed("terminated by a signal"));
+        }
+        if os::sleep_until_ns(deadline_ns) {
+            return Ok(());
+        }
+    }
+}

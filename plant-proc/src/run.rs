@@ -1,0 +1,108 @@
+//! One run of the plant: the simulated plant with its statistics and trace,
+//! advanced tick by tick. Both modes of `plant-proc` and the in-process
+//! reference loop drive it the same way: publish [`Run::measurement`], obtain
+//! the commands, [`Run::close_tick`].
+
+use serde::Serialize;
+use wire::bus::message::{MAX_COORDINATES, StateSample};
+
+use crate::sim::{PlantSim, Switch};
+use crate::stats::{Outcome, RunStats, Timing};
+use crate::trace::Trace;
+
+/// A run in progress.
+#[derive(Debug)]
+pub struct Run {
+    sim: PlantSim,
+    stats: RunStats,
+    trace: Option<Trace>,
+    names: Vec<String>,
+    window_s: [f64; 2],
+}
+
+/// The summary file (`--summary`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// `--label`, if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The plant file.
+    pub plant: String,
+    /// `wall` or `lockstep`.
+    pub mode: String,
+    /// Ticks per second.
+    pub rate_hz: u32,
+    /// Ticks asked for.
+    pub ticks_planned: u64,
+    /// Initial positions.
+    pub initial: Vec<f64>,
+    /// Whether every planned tick ran.
+    pub completed: bool,
+    /// Why not, if not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// The deterministic figures.
+    pub outcome: Outcome,
+    /// The measured figures (differ between runs).
+    pub timing: Timing,
+}
+
+impl Run {
+    /// A run of `sim` whose steady-state window is `window_s` (simulated
+    /// seconds); keeps a trace if `trace_ticks` is given.
+    pub fn new(sim: PlantSim, names: Vec<String>, window_s: [f64; 2], trace_ticks: Option<usize>) -> Self {
+        let (n, m) = (sim.plant().dof(), sim.plant().inputs());
+        Self {
+            stats: RunStats::new(n, m, (window_s[0] * 1e9).round() as u64),
+            trace: trace_ticks.map(|t| Trace::with_capacity(n, m, t)),
+            sim,
+            names,
+            window_s,
+        }
+    }
+
+    /// The simulated plant.
+    pub fn sim(&self) -> &PlantSim {
+        &self.sim
+    }
+
+    /// The statistics, for the commands' and the clock's figures.
+    pub fn stats_mut(&mut self) -> &mut RunStats {
+        &mut self.stats
+    }
+
+    /// The measurement of the current tick.
+    pub fn measurement(&self) -> StateSample {
+        self.sim.measurement()
+    }
+
+    /// Integrates the current tick under `switches` and records it (the
+    /// state at its start, the input held at its end).
+    pub fn close_tick(&mut self, switches: &[Switch]) {
+        let n = self.sim.plant().dof();
+        let (mut q, mut qd) = ([0.0; MAX_COORDINATES], [0.0; MAX_COORDINATES]);
+        q[..n].copy_from_slice(self.sim.q());
+        qd[..n].copy_from_slice(self.sim.qd());
+        let (k, t) = (self.sim.tick(), self.sim.sim_time_ns(self.sim.tick()));
+        self.sim.advance(switches);
+        self.stats.tick(t, &q[..n], self.sim.input());
+        if let Some(trace) = &mut self.trace {
+            trace.push(k, &q[..n], &qd[..n], self.sim.input());
+        }
+    }
+
+    /// The deterministic figures so far.
+    pub fn outcome(&self) -> Outcome {
+        self.stats.outcome(&self.names, self.sim.q(), self.window_s)
+    }
+
+    /// The measured figures so far.
+    pub fn timing(&self, usage: wire::bus::os::Usage, wall_s: f64) -> Timing {
+        self.stats.timing(usage, wall_s)
+    }
+
+    /// The trace as CSV, if kept.
+    pub fn trace_csv(&self) -> Option<String> {
+        self.trace.as_ref().map(|t| t.to_csv(&self.names))
+    }
+}
