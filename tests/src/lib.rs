@@ -1,0 +1,6 @@
+//! Helpers of the stack's integration tests: the in-process reference loop,
+//! and process sets started, watched and stopped by PID in a domain of
+//! their own.
+
+pub mod reference;
+pub mod stack;

@@ -1,0 +1,52 @@
+//! Lockstep runs through the real processes (issue 4): Figs. 3 and 7 with no
+//! noise, reproduced bit for bit by the in-process reference loop, and the
+//! same summary twice.
+
+use stack_tests::reference::{self, Scenario};
+use stack_tests::stack::run_stack;
+
+fn scenario(plant: &'static str, controller: &'static str, duration: f64, initial: &[f64]) -> Scenario {
+    Scenario { plant, controller, rate: 1000, duration, initial: initial.to_vec(), noise_power: 0.0, seed: 1 }
+}
+
+/// Runs `s` twice in lockstep; checks the final deviation, the equality of
+/// the two runs and the tick-by-tick equality with the reference loop.
+fn check(s: &Scenario, bound: f64) {
+    let first = run_stack(s, "lockstep", &[]);
+    assert!(first.output.status.success(), "{}", first.stderr());
+    let second = run_stack(s, "lockstep", &[]);
+    assert!(second.output.status.success(), "{}", second.stderr());
+    let outcome = first.outcome();
+    let ticks = (s.duration * f64::from(s.rate)) as u64;
+    assert_eq!(outcome["ticks"], ticks);
+    let end = outcome["final_max_abs_q"].as_f64().expect("number");
+    assert!(end < bound, "max |q| at the end: {end} (bound {bound})");
+    assert_eq!(first.outcome(), second.outcome(), "two lockstep runs differ");
+    assert_eq!(first.trace, second.trace, "two lockstep traces differ");
+
+    let (trace, reference_outcome) = reference::run(s);
+    let bus_trace = first.trace.as_deref().expect("trace");
+    assert_eq!(bus_trace.lines().count(), ticks as usize + 1);
+    for (k, (a, b)) in bus_trace.lines().zip(trace.lines()).enumerate() {
+        assert_eq!(a, b, "tick {k}: bus and in-process loop differ");
+    }
+    assert_eq!(outcome, &serde_json::to_value(&reference_outcome).expect("JSON"));
+}
+
+/// Fig. 7: the paper's PDP design (tau = 0.14 s, 140 taps) from (0.05, 0.05).
+#[test]
+fn dip_pdp_paper_design_settles_and_matches_the_reference_loop() {
+    check(&scenario("plants/dip-cart.toml", "controllers/dip-cart-pdp-paper.toml", 20.0, &[0.05, 0.05]), 1e-6);
+}
+
+/// Fig. 7's baseline: LQR with Q = I, r = 1.
+#[test]
+fn dip_lqr_baseline_settles_and_matches_the_reference_loop() {
+    check(&scenario("plants/dip-cart.toml", "controllers/dip-cart-lqr.toml", 20.0, &[0.05, 0.05]), 1e-6);
+}
+
+/// Fig. 3: the manipulator under the gains of Eq. (53) from (0.1, -0.1).
+#[test]
+fn manipulator_eq53_gains_settle_and_match_the_reference_loop() {
+    check(&scenario("plants/manipulator.toml", "controllers/manipulator-paper.toml", 5.0, &[0.1, -0.1]), 1e-6);
+}

@@ -1,0 +1,50 @@
+//! Ctrl-C on the launcher stops the whole set by PID, the plant still writes
+//! its partial summary, and nothing is left behind.
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use stack_tests::reference::root;
+use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain};
+
+#[test]
+fn interrupting_the_launcher_stops_every_process() {
+    let _one = exclusive();
+    let domain = unique_domain("sigint");
+    let summary = std::env::temp_dir().join(format!("{domain}.json"));
+    let mut launcher = Command::new("bash")
+        .arg(root().join("scripts/run-stack.sh"))
+        .args(["--plant", "plants/dip-cart.toml", "--controller", "controllers/dip-cart-lqr.toml"])
+        .args(["--mode", "wall", "--rate", "1000", "--duration", "60", "--initial", "0.05,0.05", "--domain", &domain])
+        .arg("--summary")
+        .arg(&summary)
+        .env("PDP_BIN", bin_dir())
+        .current_dir(root())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run-stack.sh");
+    std::thread::sleep(Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &launcher.id().to_string()]).status().expect("kill");
+    assert!(kill.success());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = launcher.try_wait().expect("wait") {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(20) {
+            let _ = launcher.kill();
+            let mut text = String::new();
+            let _ = launcher.stderr.take().expect("piped").read_to_string(&mut text);
+            panic!("the launcher did not stop:\n{text}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(130), "interrupted run must not report success");
+    let text = std::fs::read_to_string(&summary).expect("partial summary written");
+    let _ = std::fs::remove_file(&summary);
+    let json: serde_json::Value = serde_json::from_str(&text).expect("summary JSON");
+    assert_eq!(json["completed"], false);
+    assert!(json["outcome"]["ticks"].as_u64().expect("ticks") < 60_000);
+    assert_nothing_left(&domain);
+}
