@@ -9,12 +9,16 @@
 #   sensitivity inequalities (Eq. 64, Fig. 5), the critical delays and the
 #   rightmost-root locus (Fig. 6), the delay choice, a jointly optimized
 #   design, the LQR baseline, and the nonlinear comparison (Fig. 7).
+#   The stack: the pendulum's PDP design and its LQR baseline run as
+#   separate processes over iceoryx2 (plant, sensor noise, controller) on
+#   the wall clock at 1 kHz with sensor noise; their run summaries are
+#   printed side by side.
 #
-# Output: out/ (pictures, JSON) and controllers/ (controller files).
+# Output: out/ (pictures, JSON, run summaries) and controllers/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-build_release -p designer
+build_release -p designer -p plant-proc -p noise-proc -p controller-proc -p wire --features wire/bus
 PDP="$BIN/pdp-design"
 mkdir -p out controllers
 
@@ -68,5 +72,26 @@ step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, n
 if command -v rsvg-convert >/dev/null 2>&1; then
     for f in out/*.svg; do rsvg-convert -w 1000 "$f" -o "${f%.svg}.png"; done
 fi
-step "done: pictures in out/, controller files in controllers/"
+# Sensor noise: power P = 1e-9 (rad^2 s) sampled every 1 ms, i.e. a standard
+# deviation of sqrt(P / Ts) = 1e-3 rad on each angle (and 1e-3 rad/s on each
+# angular velocity, which only LQR reads).
+noise=(--noise-power 1e-9 --velocity-noise-power 1e-9 --seed 1)
+stack=(--plant plants/dip-cart.toml --mode wall --rate 1000 --duration 10 --initial 0.05,0.05)
+step "the stack, wall clock at 1 kHz, 10 s, sensor noise: the paper's PDP design"
+PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-pdp-paper.toml \
+    --label "PDP (paper)" --summary out/stack-pdp.json
+step "the stack: the LQR baseline, velocities from the (noisy) sensor"
+PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
+    --label "LQR" --summary out/stack-lqr.json
+step "the stack: LQR without a velocity sensor (backward difference of the noisy angles)"
+PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
+    --velocity difference --label "LQR (difference)" --summary out/stack-lqr-difference.json
+step "run summaries side by side (steady state: the last 5 s)"
+if command -v python3 >/dev/null 2>&1; then
+    python3 scripts/lib/compare-summaries.py out/stack-pdp.json out/stack-lqr.json out/stack-lqr-difference.json
+else
+    cat out/stack-pdp.json out/stack-lqr.json out/stack-lqr-difference.json
+fi
+
+step "done: pictures and run summaries in out/, controller files in controllers/"
 ls out
