@@ -84,7 +84,8 @@ fn build(args: &Args) -> Result<Controller, Failure> {
         return Err(Failure::input(format!("--saturation {u}: must be a positive number")));
     }
     let rounding = if args.round_delay { DelayRounding::Nearest } else { DelayRounding::Refuse };
-    let law = ControlLaw::new(&file, f64::from(args.rate), rounding)
-        .map_err(|e| Failure::input(format!("{}: pdp.tau_s: {e} (or pass --round-delay)", args.controller.display())))?;
+    let law = ControlLaw::new(&file, f64::from(args.rate), rounding).map_err(|e| {
+        Failure::input(format!("{}: pdp.tau_s: {e} (or pass --round-delay)", args.controller.display()))
+    })?;
     Ok(Controller::new(law, f64::from(args.rate), args.velocity, args.saturation))
 }

@@ -149,10 +149,23 @@ fn selected(group: &str) -> bool {
             skip_value = !a.contains('=')
                 && matches!(
                     a.as_str(),
-                    "--save-baseline" | "--baseline" | "--baseline-lenient" | "--load-baseline" | "--sample-size"
-                        | "--warm-up-time" | "--measurement-time" | "--nresamples" | "--noise-threshold"
-                        | "--confidence-level" | "--significance-level" | "--profile-time" | "--color" | "--format"
-                        | "--plotting-backend" | "--output-format" | "--logfile"
+                    "--save-baseline"
+                        | "--baseline"
+                        | "--baseline-lenient"
+                        | "--load-baseline"
+                        | "--sample-size"
+                        | "--warm-up-time"
+                        | "--measurement-time"
+                        | "--nresamples"
+                        | "--noise-threshold"
+                        | "--confidence-level"
+                        | "--significance-level"
+                        | "--profile-time"
+                        | "--color"
+                        | "--format"
+                        | "--plotting-backend"
+                        | "--output-format"
+                        | "--logfile"
                 );
         } else if !a.starts_with('-') {
             filters.push(a.as_str());
@@ -211,7 +224,13 @@ fn fig6_sweep(c: &mut Criterion) {
 /// replica of its size logic in `spectrum/mod.rs`, for the breakdown): the
 /// size of its first estimate, then those of `roots_right_of()`, enlarged by
 /// half until `last` or the cap `max_matrix_size / d - 1`.
-fn collocation_sizes(dde: &Dde, window: f64, options: &SpectrumOptions, abscissa: f64, last: Option<usize>) -> Vec<usize> {
+fn collocation_sizes(
+    dde: &Dde,
+    window: f64,
+    options: &SpectrumOptions,
+    abscissa: f64,
+    last: Option<usize>,
+) -> Vec<usize> {
     let d = dde.dim();
     let tau = dde.tau_max();
     let cap = (options.max_matrix_size / d).saturating_sub(1).max(options.min_nodes);
@@ -262,7 +281,10 @@ fn refinement_costs(dde: &Dde, window: f64, abscissa: f64, sizes: &[usize]) {
         seen.push(n);
         let approx = collocation::approximate_roots(dde, n).unwrap_or_default();
         let starts = approx.iter().filter(|mu| mu.re >= line - margin && mu.norm() <= radius).count();
-        println!("    N = {n:>2}: {starts} Newton starts (of {} approximations) right of {line:.4} within |s| <= {radius:.3}", approx.len());
+        println!(
+            "    N = {n:>2}: {starts} Newton starts (of {} approximations) right of {line:.4} within |s| <= {radius:.3}",
+            approx.len()
+        );
     }
     let s = designer::spectrum::C64::new(-0.01, 1.0);
     let reps = 50;
@@ -385,10 +407,14 @@ fn chain50_spectrum(c: &mut Criterion) {
             b.iter(|| rightmost(black_box(&dde), window, &options).expect("spectrum"));
         });
     } else {
-        println!("    rightmost() is not looped by criterion (failed, or > 30 s per call): the single-shot times above stand");
+        println!(
+            "    rightmost() is not looped by criterion (failed, or > 30 s per call): the single-shot times above stand"
+        );
     }
     // The largest collocation eigen-decomposition that converges, alone.
-    if let Some(&(n, t, _)) = timed.iter().filter(|(_, t, ok)| *ok && *t <= Duration::from_secs(10)).max_by_key(|(n, _, _)| *n) {
+    if let Some(&(n, t, _)) =
+        timed.iter().filter(|(_, t, ok)| *ok && *t <= Duration::from_secs(10)).max_by_key(|(n, _, _)| *n)
+    {
         // Flat sampling, one iteration per sample (criterion warns that 10
         // samples need a little more than the target time; that is intended).
         group.measurement_time(t.mul_f64(9.0).max(Duration::from_secs(3)));
@@ -461,7 +487,10 @@ fn critical(c: &mut Criterion) {
     }
     let system = dip_closed_loop();
     let crossings = critical_delays(&system, 1.0).expect("critical delays");
-    println!("[critical_delays] DIP closed loop (2 DOF, rank-one K_d, so the exact rank-one method), tau <= 1: {} crossings", crossings.len());
+    println!(
+        "[critical_delays] DIP closed loop (2 DOF, rank-one K_d, so the exact rank-one method), tau <= 1: {} crossings",
+        crossings.len()
+    );
     for x in crossings.iter().take(8) {
         println!("    tau = {:.6}, omega = {:.6}, {:?}", x.tau, x.omega, x.direction);
     }

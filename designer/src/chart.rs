@@ -98,7 +98,8 @@ fn crossing_lines(mode: &ModalEquation, kp_range: (f64, f64), kdp_range: (f64, f
     let (m, c, k, tau) = (mode.mass, mode.damping, mode.stiffness, mode.tau);
     let pi = std::f64::consts::PI;
     // j = 0: a real root at s = 0, kdp = k - kp, for every damping.
-    let mut lines = vec![CrossingLine { omega: 0.0, points: vec![(kp_range.0, k - kp_range.0), (kp_range.1, k - kp_range.1)] }];
+    let mut lines =
+        vec![CrossingLine { omega: 0.0, points: vec![(kp_range.0, k - kp_range.0), (kp_range.1, k - kp_range.1)] }];
     let in_window = |(p, d): (f64, f64)| {
         let (wp, wd) = (kp_range.1 - kp_range.0, kdp_range.1 - kdp_range.0);
         p >= kp_range.0 - wp && p <= kp_range.1 + wp && d >= kdp_range.0 - wd && d <= kdp_range.1 + wd

@@ -18,8 +18,7 @@ pub fn chart_svg(chart: &StabilityChart, mark: Option<(f64, f64)>) -> String {
         "Stability chart of m s² + c s + (k − kp) − kdp e^(−sτ) (m = {}, c = {}, k = {}, τ = {} s)",
         chart.mass, chart.damping, chart.stiffness, chart.tau
     );
-    let mut fig = Figure::new(&title, "kp", "kdp", (xe[0], xe[xe.len() - 1]), (ye[0], ye[ye.len() - 1]))
-        .size(900, 700);
+    let mut fig = Figure::new(&title, "kp", "kdp", (xe[0], xe[xe.len() - 1]), (ye[0], ye[ye.len() - 1])).size(900, 700);
     fig.cells(&xe, &ye, |i, j| Some(count_color(chart.counts[i][j])));
     for line in &chart.lines {
         fig.line(&line.points, &LineStyle::solid("#222222", 1.2), None);
@@ -32,7 +31,8 @@ pub fn chart_svg(chart: &StabilityChart, mark: Option<(f64, f64)>) -> String {
         }
     }
     for n in 0..=3 {
-        let label = if n == 0 { "0 roots with Re ≥ 0 (stable)".to_owned() } else { format!("{n} roots with Re ≥ 0") };
+        let label =
+            if n == 0 { "0 roots with Re ≥ 0 (stable)".to_owned() } else { format!("{n} roots with Re ≥ 0") };
         fig.legend_swatch(&count_color(n), &label);
     }
     fig.legend_swatch(&count_color(4), "4 or more");
@@ -71,10 +71,18 @@ pub(crate) fn zones(counts: &[Vec<usize>]) -> Vec<Zone> {
                         stack.push((a, b));
                     }
                 };
-                if i > 0 { visit(i - 1, j) }
-                if i + 1 < nx { visit(i + 1, j) }
-                if j > 0 { visit(i, j - 1) }
-                if j + 1 < ny { visit(i, j + 1) }
+                if i > 0 {
+                    visit(i - 1, j)
+                }
+                if i + 1 < nx {
+                    visit(i + 1, j)
+                }
+                if j > 0 {
+                    visit(i, j - 1)
+                }
+                if j + 1 < ny {
+                    visit(i, j + 1)
+                }
             }
             let n = cells.len() as f64;
             let ci = cells.iter().map(|c| c.0 as f64).sum::<f64>() / n;

@@ -67,8 +67,7 @@ impl DelayedSecondOrder {
         let n = self.mass.nrows();
         let lu = self.mass.clone().lu();
         let solve = |m: &DMatrix<f64>| lu.solve(m).ok_or(SingularMass);
-        let (mk, mc, mkd) =
-            (solve(&self.stiffness)?, solve(&self.damping)?, solve(&self.delayed_stiffness)?);
+        let (mk, mc, mkd) = (solve(&self.stiffness)?, solve(&self.damping)?, solve(&self.delayed_stiffness)?);
         let norm = |m: &DMatrix<f64>| m.clone().svd(false, false).singular_values.max();
         let w = (norm(&mk) + norm(&mkd)).sqrt();
         let w = if w.is_finite() && w > 0.0 { w } else { 1.0 };
@@ -79,10 +78,6 @@ impl DelayedSecondOrder {
         let no_delay = self.tau == 0.0 || mkd.iter().all(|v| *v == 0.0);
         let mut a1 = DMatrix::zeros(2 * n, 2 * n);
         a1.view_mut((n, 0), (n, n)).copy_from(&(-mkd / w));
-        Ok(if no_delay {
-            Dde { a0: a0 + a1, delayed: vec![] }
-        } else {
-            Dde { a0, delayed: vec![(self.tau, a1)] }
-        })
+        Ok(if no_delay { Dde { a0: a0 + a1, delayed: vec![] } } else { Dde { a0, delayed: vec![(self.tau, a1)] } })
     }
 }

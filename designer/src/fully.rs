@@ -131,8 +131,7 @@ pub fn design_fully(
         }
         ModalGains::FastestDecay => (0..n)
             .map(|j| {
-                let (kp, kdp, _) =
-                    fastest_decay_gains(modal.masses[j], modal.dampings[j], modal.stiffnesses[j], tau);
+                let (kp, kdp, _) = fastest_decay_gains(modal.masses[j], modal.dampings[j], modal.stiffnesses[j], tau);
                 (kp, kdp)
             })
             .unzip(),
@@ -153,8 +152,11 @@ pub fn design_fully(
         modes.push(ModeDesign { equation, stable, lemma1_stable: equation.lemma1_stable(), abscissa });
     }
     let physical = |g: &[f64]| {
-        physical_gain(&plant.input, &modal.modal_matrix, g)
-            .ok_or(FullyActuatedError::NotFullyActuated { rows: n, cols: m, rank })
+        physical_gain(&plant.input, &modal.modal_matrix, g).ok_or(FullyActuatedError::NotFullyActuated {
+            rows: n,
+            cols: m,
+            rank,
+        })
     };
     let (kp, kdp) = (physical(&kp)?, physical(&kdp)?);
     let loop_ = DelayedSecondOrder::pdp(plant, &-&kp, &-&kdp, tau);

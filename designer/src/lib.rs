@@ -13,18 +13,18 @@
 //! assert!((spectrum.abscissa() + 0.3181315052047641).abs() < 1e-12);
 //! ```
 
-pub mod spectrum;
 pub mod care;
-pub mod lyapunov;
-pub mod plot;
-pub mod closed_loop;
-pub mod modal;
-pub mod mode;
-pub mod fully;
-pub mod critical;
-pub mod sweep;
-pub mod pade;
 pub mod chart;
 pub mod chart_svg;
+pub mod closed_loop;
+pub mod critical;
+pub mod fully;
+pub mod lyapunov;
+pub mod modal;
+pub mod mode;
+pub mod pade;
+pub mod plot;
 pub mod simulate;
+pub mod spectrum;
+pub mod sweep;
 pub mod under;

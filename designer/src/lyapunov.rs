@@ -172,12 +172,7 @@ impl RealSchur {
         if size == 1 {
             return vec![C64::new(self.t[(s, s)], 0.0)];
         }
-        let (p, q) = eigenvalues_2x2(
-            self.t[(s, s)],
-            self.t[(s, s + 1)],
-            self.t[(s + 1, s)],
-            self.t[(s + 1, s + 1)],
-        );
+        let (p, q) = eigenvalues_2x2(self.t[(s, s)], self.t[(s, s + 1)], self.t[(s + 1, s)], self.t[(s + 1, s + 1)]);
         vec![p, q]
     }
 
@@ -449,16 +444,10 @@ mod tests {
         let a = DMatrix::<f64>::zeros(2, 3);
         assert_eq!(lyap(&a, &DMatrix::zeros(2, 2)), Err(LyapunovError::NotSquare { rows: 2, cols: 3 }));
         let a = -DMatrix::<f64>::identity(2, 2);
-        assert_eq!(
-            lyap(&a, &DMatrix::zeros(3, 3)),
-            Err(LyapunovError::ShapeMismatch { n: 2, rows: 3, cols: 3 })
-        );
+        assert_eq!(lyap(&a, &DMatrix::zeros(3, 3)), Err(LyapunovError::ShapeMismatch { n: 2, rows: 3, cols: 3 }));
         let mut q = DMatrix::<f64>::identity(2, 2);
         q[(1, 0)] = f64::NAN;
-        assert!(matches!(
-            lyap(&a, &q),
-            Err(LyapunovError::NonFinite { matrix: "Q", row: 1, col: 0, .. })
-        ));
+        assert!(matches!(lyap(&a, &q), Err(LyapunovError::NonFinite { matrix: "Q", row: 1, col: 0, .. })));
         assert!(residual(&a, &DMatrix::zeros(3, 3), &q).is_nan());
         assert_eq!(lyap(&DMatrix::zeros(0, 0), &DMatrix::zeros(0, 0)), Ok(DMatrix::zeros(0, 0)));
     }

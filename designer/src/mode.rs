@@ -9,7 +9,7 @@ use nalgebra::DMatrix;
 
 use crate::closed_loop::DelayedSecondOrder;
 
-use crate::spectrum::{Dde, Spectrum, SpectrumError, SpectrumOptions, roots_right_of, rightmost};
+use crate::spectrum::{Dde, Spectrum, SpectrumError, SpectrumOptions, rightmost, roots_right_of};
 
 /// One mode with its PDP gains, in §3.1's convention `v = kp y + kdp y(t - tau)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,10 +43,9 @@ impl ModalEquation {
 
     /// The first-order form of Eq. (16) (a mass must be non-zero).
     pub fn to_dde(&self) -> Dde {
-        self.to_second_order().to_dde().unwrap_or_else(|_| Dde {
-            a0: DMatrix::from_element(2, 2, f64::NAN),
-            delayed: vec![],
-        })
+        self.to_second_order()
+            .to_dde()
+            .unwrap_or_else(|_| Dde { a0: DMatrix::from_element(2, 2, f64::NAN), delayed: vec![] })
     }
 
     /// Lemma 1 (Eq. 11): asymptotic stability of the undamped mode in closed

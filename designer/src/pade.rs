@@ -50,11 +50,7 @@ pub fn pade_coefficients(order: usize) -> (Vec<f64>, Vec<f64>) {
             c *= (m - k) as f64 / ((2 * m - k) as f64 * (k + 1) as f64);
         }
     }
-    let p = q
-        .iter()
-        .enumerate()
-        .map(|(k, c)| if k % 2 == 0 { *c } else { -c })
-        .collect();
+    let p = q.iter().enumerate().map(|(k, c)| if k % 2 == 0 { *c } else { -c }).collect();
     (p, q)
 }
 
@@ -102,11 +98,7 @@ pub fn pade_roots(system: &DelayedSecondOrder, order: usize) -> Result<Vec<C64>,
     let norm = |a: &DMatrix<f64>| a.norm();
     let sigma = (norm(&coefficients[0]) / norm(&coefficients[degree])).powf(1.0 / degree as f64);
     let sigma = if sigma.is_finite() && sigma > 0.0 { sigma } else { 1.0 };
-    let scaled: Vec<DMatrix<f64>> = coefficients
-        .iter()
-        .enumerate()
-        .map(|(j, a)| a * sigma.powi(j as i32))
-        .collect();
+    let scaled: Vec<DMatrix<f64>> = coefficients.iter().enumerate().map(|(j, a)| a * sigma.powi(j as i32)).collect();
     let lead = scaled[degree].clone().lu();
     let n = system.mass.nrows();
     let size = n * degree;
@@ -123,11 +115,7 @@ pub fn pade_roots(system: &DelayedSecondOrder, order: usize) -> Result<Vec<C64>,
     }
     let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000 * size.max(10))
         .ok_or(PadeError::NoConvergence(size))?;
-    let mut roots: Vec<C64> = schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|y| approx.polish(y * sigma))
-        .collect();
+    let mut roots: Vec<C64> = schur.complex_eigenvalues().iter().map(|y| approx.polish(y * sigma)).collect();
     roots.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     Ok(roots)
 }
@@ -180,12 +168,7 @@ impl<'a> Approximant<'a> {
         let (q, dq) = horner(&self.q, x);
         let (p, dp) = horner(&self.p, x);
         let c = |a: &DMatrix<f64>| a.map(C64::from);
-        let (mm, cc, kk, kd) = (
-            c(&sys.mass),
-            c(&sys.damping),
-            c(&sys.stiffness),
-            c(&sys.delayed_stiffness),
-        );
+        let (mm, cc, kk, kd) = (c(&sys.mass), c(&sys.damping), c(&sys.stiffness), c(&sys.delayed_stiffness));
         let quad = &mm * (s * s) + &cc * s + &kk;
         let dquad = &mm * (s * 2.0) + &cc;
         let delta = &quad * q + &kd * p;
@@ -253,11 +236,7 @@ mod tests {
             tau: 2.0,
         };
         let roots = pade_roots(&system, 1).expect("roots");
-        let want = [
-            C64::new(0.0, 2f64.sqrt()),
-            C64::new(0.0, -(2f64.sqrt())),
-            C64::new(-1.0, 0.0),
-        ];
+        let want = [C64::new(0.0, 2f64.sqrt()), C64::new(0.0, -(2f64.sqrt())), C64::new(-1.0, 0.0)];
         for (got, want) in roots.iter().zip(want) {
             assert!((got - want).norm() < 1e-13, "{roots:?}");
         }

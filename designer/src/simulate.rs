@@ -76,4 +76,3 @@ pub fn simulate(
     }
     Ok(out)
 }
-

@@ -66,11 +66,7 @@ pub struct SweepOptions {
 
 impl Default for SweepOptions {
     fn default() -> Self {
-        Self {
-            check_every: 10,
-            window: 1.0,
-            spectrum: SpectrumOptions::default(),
-        }
+        Self { check_every: 10, window: 1.0, spectrum: SpectrumOptions::default() }
     }
 }
 
@@ -138,19 +134,11 @@ pub fn tau_sweep(system: &DelayedSecondOrder, taus: &[f64], options: &SweepOptio
         return Err(SweepError::BadOptions);
     }
     let delta = Characteristic::new(system)?;
-    let mut sweep = Sweep {
-        points: Vec::with_capacity(taus.len()),
-        global_checks: 0,
-        corrections: 0,
-    };
+    let mut sweep = Sweep { points: Vec::with_capacity(taus.len()), global_checks: 0, corrections: 0 };
     let mut tracked: Vec<Track> = Vec::new();
     let mut last_check = 0;
     for (i, &tau) in taus.iter().enumerate() {
-        let continued = if i == 0 {
-            None
-        } else {
-            delta.continue_roots(&tracked, tau, tau - taus[i - 1])
-        };
+        let continued = if i == 0 { None } else { delta.continue_roots(&tracked, tau, tau - taus[i - 1]) };
         let due = i == 0 || i + 1 == taus.len() || i - last_check >= options.check_every;
         tracked = match continued {
             Some(c) if !due && !jumped(&sweep.points, tau, abscissa(&c)) => c,
@@ -187,13 +175,8 @@ fn inherit_velocities(checked: Vec<Track>, continued: &[Track]) -> Vec<Track> {
     checked
         .into_iter()
         .map(|t| {
-            let same = continued
-                .iter()
-                .find(|c| (c.s - t.s).norm() <= 1e-8 * (1.0 + t.s.norm()));
-            Track {
-                velocity: same.and_then(|c| c.velocity),
-                ..t
-            }
+            let same = continued.iter().find(|c| (c.s - t.s).norm() <= 1e-8 * (1.0 + t.s.norm()));
+            Track { velocity: same.and_then(|c| c.velocity), ..t }
         })
         .collect()
 }
@@ -276,15 +259,8 @@ fn abscissa(roots: &[Track]) -> f64 {
 }
 
 fn point(tau: f64, roots: &[Track]) -> SweepPoint {
-    let s = roots
-        .iter()
-        .map(|t| t.s)
-        .fold(C64::new(f64::NEG_INFINITY, 0.0), |a, b| if b.re > a.re { b } else { a });
-    SweepPoint {
-        tau,
-        abscissa: s.re,
-        rightmost: if s.im < 0.0 { s.conj() } else { s },
-    }
+    let s = roots.iter().map(|t| t.s).fold(C64::new(f64::NEG_INFINITY, 0.0), |a, b| if b.re > a.re { b } else { a });
+    SweepPoint { tau, abscissa: s.re, rightmost: if s.im < 0.0 { s.conj() } else { s } }
 }
 
 /// The global check: every root within the window of the exact abscissa,
@@ -300,9 +276,7 @@ fn global(
     tau: f64,
     options: &SweepOptions,
 ) -> Result<Vec<Track>, SweepError> {
-    let dde = DelayedSecondOrder { tau, ..system.clone() }
-        .to_dde()
-        .map_err(|_| SweepError::BadSystem)?;
+    let dde = DelayedSecondOrder { tau, ..system.clone() }.to_dde().map_err(|_| SweepError::BadSystem)?;
     let spectrum = retried_rightmost(&dde, tau, options)?;
     if !spectrum.resolved || spectrum.roots.is_empty() {
         return Err(SweepError::Unresolved { tau });
@@ -312,19 +286,13 @@ fn global(
         let m = r.multiplicity;
         let split = if m > 1 { delta.split(r.s, m, tau) } else { None };
         match split {
-            Some(simple) => roots.extend(simple.into_iter().map(|s| Track {
-                s,
-                velocity: None,
-                offset: C64::new(0.0, 0.0),
-            })),
+            Some(simple) => {
+                roots.extend(simple.into_iter().map(|s| Track { s, velocity: None, offset: C64::new(0.0, 0.0) }))
+            }
             None => roots.extend((0..m).map(|k| {
                 let offset = if m == 1 { 0.0 } else { 1e-6 * (1.0 + r.s.norm()) };
                 let angle = 0.5 + std::f64::consts::TAU * k as f64 / m as f64;
-                Track {
-                    s: r.s,
-                    velocity: None,
-                    offset: C64::from_polar(offset, angle),
-                }
+                Track { s: r.s, velocity: None, offset: C64::from_polar(offset, angle) }
             })),
         }
     }
@@ -368,12 +336,7 @@ struct Characteristic {
 impl Characteristic {
     fn new(system: &DelayedSecondOrder) -> Result<Self, SweepError> {
         let n = system.mass.nrows();
-        let matrices = [
-            &system.mass,
-            &system.damping,
-            &system.stiffness,
-            &system.delayed_stiffness,
-        ];
+        let matrices = [&system.mass, &system.damping, &system.stiffness, &system.delayed_stiffness];
         if n == 0 || matrices.iter().any(|m| m.shape() != (n, n)) {
             return Err(SweepError::BadSystem);
         }
@@ -437,11 +400,7 @@ impl Characteristic {
             if (s - predicted).norm() > (nearest / 3.0).min(0.5 * (1.0 + t.s.norm())) {
                 return None;
             }
-            out.push(Track {
-                s,
-                velocity: Some((s - t.s) / h),
-                offset: C64::new(0.0, 0.0),
-            });
+            out.push(Track { s, velocity: Some((s - t.s) / h), offset: C64::new(0.0, 0.0) });
         }
         let merging = out.iter().enumerate().any(|(i, a)| {
             out[i + 1..].iter().any(|b| {
@@ -486,11 +445,7 @@ impl Characteristic {
             let Some(next) = self.newton(s, p.tau) else { break };
             s = next;
             if s.re > p.abscissa + 1e-10 * (1.0 + p.abscissa.abs()) {
-                *p = SweepPoint {
-                    tau: p.tau,
-                    abscissa: s.re,
-                    rightmost: if s.im < 0.0 { s.conj() } else { s },
-                };
+                *p = SweepPoint { tau: p.tau, abscissa: s.re, rightmost: if s.im < 0.0 { s.conj() } else { s } };
                 raised = true;
             } else if s.re < p.abscissa - window {
                 break;
@@ -523,11 +478,7 @@ mod tests {
 
     #[test]
     fn sweep_jump_detection() {
-        let p = |tau: f64, abscissa: f64| SweepPoint {
-            tau,
-            abscissa,
-            rightmost: C64::new(abscissa, 0.0),
-        };
+        let p = |tau: f64, abscissa: f64| SweepPoint { tau, abscissa, rightmost: C64::new(abscissa, 0.0) };
         let points = [p(0.0, 0.0), p(0.1, -0.1)];
         assert!(!jumped(&points, 0.2, -0.2));
         assert!(jumped(&points, 0.2, -0.5));
@@ -542,30 +493,13 @@ mod tests {
         let s = delta.newton(exact + C64::new(0.05, -0.05), 0.8).expect("newton");
         assert!((s - exact).norm() < 1e-12, "{s}");
         // Two real roots 2e-3 apart, s^2 + 2 s + (1 - 1e-6) = 0 (an ODE), reported as one double root.
-        let close = DelayedSecondOrder {
-            damping: DMatrix::from_element(1, 1, 2.0),
-            ..mode(1.0 - 1e-6, 0.0)
-        };
-        let split = Characteristic::new(&close)
-            .expect("system")
-            .split(C64::new(-1.0, 0.0), 2, 0.0)
-            .expect("split");
+        let close = DelayedSecondOrder { damping: DMatrix::from_element(1, 1, 2.0), ..mode(1.0 - 1e-6, 0.0) };
+        let split = Characteristic::new(&close).expect("system").split(C64::new(-1.0, 0.0), 2, 0.0).expect("split");
         let mut re: Vec<f64> = split.iter().map(|s| s.re).collect();
         re.sort_by(f64::total_cmp);
-        assert!(
-            (re[0] + 1.001).abs() < 1e-12 && (re[1] + 0.999).abs() < 1e-12,
-            "{split:?}"
-        );
+        assert!((re[0] + 1.001).abs() < 1e-12 && (re[1] + 0.999).abs() < 1e-12, "{split:?}");
         // A genuine double root, s^2 + 2 s + 1: Newton stalls, no split.
-        let double = DelayedSecondOrder {
-            damping: DMatrix::from_element(1, 1, 2.0),
-            ..mode(1.0, 0.0)
-        };
-        assert_eq!(
-            Characteristic::new(&double)
-                .expect("system")
-                .split(C64::new(-1.0, 0.0), 2, 0.0),
-            None
-        );
+        let double = DelayedSecondOrder { damping: DMatrix::from_element(1, 1, 2.0), ..mode(1.0, 0.0) };
+        assert_eq!(Characteristic::new(&double).expect("system").split(C64::new(-1.0, 0.0), 2, 0.0), None);
     }
 }

@@ -21,7 +21,16 @@ const ALLOWED: &[(&str, &[&str])] = &[
 ];
 
 const WATCHED: &[&str] = &[
-    "wire", "models", "designer", "plant-proc", "noise-proc", "controller-proc", "recorder", "stack-tests", "iceoryx2", "rerun",
+    "wire",
+    "models",
+    "designer",
+    "plant-proc",
+    "noise-proc",
+    "controller-proc",
+    "recorder",
+    "stack-tests",
+    "iceoryx2",
+    "rerun",
 ];
 
 #[test]

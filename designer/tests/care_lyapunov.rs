@@ -27,10 +27,8 @@ fn reference_cases() -> Vec<Value> {
 fn matrix(value: &Value) -> DMatrix<f64> {
     let rows = value.as_array().expect("array of rows");
     let cols = rows.first().and_then(Value::as_array).map_or(0, Vec::len);
-    let data: Vec<f64> = rows
-        .iter()
-        .flat_map(|r| r.as_array().expect("row").iter().map(|v| v.as_f64().expect("number")))
-        .collect();
+    let data: Vec<f64> =
+        rows.iter().flat_map(|r| r.as_array().expect("row").iter().map(|v| v.as_f64().expect("number"))).collect();
     assert_eq!(data.len(), rows.len() * cols, "ragged matrix");
     DMatrix::from_row_slice(rows.len(), cols, &data)
 }

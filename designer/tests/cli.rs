@@ -9,7 +9,11 @@ use common::{bad, json, plant, run};
 use serde_json::Value;
 
 fn matrix(v: &Value) -> Vec<Vec<f64>> {
-    v.as_array().expect("rows").iter().map(|r| r.as_array().expect("row").iter().map(|x| x.as_f64().expect("number")).collect()).collect()
+    v.as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| r.as_array().expect("row").iter().map(|x| x.as_f64().expect("number")).collect())
+        .collect()
 }
 
 fn scratch(name: &str, text: &str) -> std::path::PathBuf {
@@ -57,8 +61,15 @@ fn linearize_dip_cart_gives_eq56() {
 #[test]
 fn fully_with_the_papers_gains_gives_eq53() {
     let v = json(&[
-        "fully", "--plant", &plant("manipulator.toml"), "--tau", "0.1",
-        "--modal-kp=-200,-240", "--modal-kdp=80,100", "--format", "json",
+        "fully",
+        "--plant",
+        &plant("manipulator.toml"),
+        "--tau",
+        "0.1",
+        "--modal-kp=-200,-240",
+        "--modal-kdp=80,100",
+        "--format",
+        "json",
     ]);
     let modes = v["modes"].as_array().expect("modes");
     let k: Vec<f64> = modes.iter().map(|m| m["stiffness"].as_f64().expect("k")).collect();
@@ -80,8 +91,15 @@ fn fully_with_the_papers_gains_gives_eq53() {
 fn fully_without_gains_beats_the_published_design_and_writes_a_controller() {
     let out = scratch("fully-auto.toml", "");
     let v = json(&[
-        "fully", "--plant", &plant("manipulator.toml"), "--tau", "0.1", "--format", "json",
-        "--out", out.to_str().expect("utf-8"),
+        "fully",
+        "--plant",
+        &plant("manipulator.toml"),
+        "--tau",
+        "0.1",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().expect("utf-8"),
     ]);
     let ours = v["abscissa"].as_f64().expect("abscissa");
     let paper = v["published"]["abscissa"].as_f64().expect("published abscissa");
@@ -103,7 +121,21 @@ fn mode_reports_roots_and_lemma1() {
     assert!(roots.windows(2).all(|w| w[0]["re"].as_f64() >= w[1]["re"].as_f64()), "rightmost first");
     let v = json(&["mode", "--stiffness", "6", "--kp", "0", "--kdp", "3", "--tau", "1.1", "--format", "json"]);
     assert_eq!(v["unstable_roots"], 2, "past tau = pi/3 (O3)");
-    let v = json(&["mode", "--stiffness", "6", "--damping", "0.5", "--kp", "0", "--kdp", "3", "--tau", "1.1", "--format", "json"]);
+    let v = json(&[
+        "mode",
+        "--stiffness",
+        "6",
+        "--damping",
+        "0.5",
+        "--kp",
+        "0",
+        "--kdp",
+        "3",
+        "--tau",
+        "1.1",
+        "--format",
+        "json",
+    ]);
     assert_eq!(v["lemma1_stable"], Value::Null, "Lemma 1 is for undamped modes");
 }
 
@@ -111,13 +143,22 @@ fn mode_reports_roots_and_lemma1() {
 fn chart_writes_svg_and_json() {
     let out = scratch("chart.svg", "");
     let v = json(&[
-        "chart", "--stiffness=-23.7834", "--tau", "0.1", "--resolution", "12",
-        "--out", out.to_str().expect("utf-8"), "--format", "json",
+        "chart",
+        "--stiffness=-23.7834",
+        "--tau",
+        "0.1",
+        "--resolution",
+        "12",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--format",
+        "json",
     ]);
     assert_eq!(v["grid"], 144);
     let svg = std::fs::read_to_string(&out).expect("svg");
     assert!(svg.contains("<svg") && svg.contains("kdp"));
-    let grid: Value = serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).expect("json")).expect("grid");
+    let grid: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).expect("json")).expect("grid");
     assert_eq!(grid["counts"].as_array().expect("counts").len(), 12);
     assert!(!grid["lines"].as_array().expect("lines").is_empty(), "Eq. (10) lines");
 }
@@ -135,11 +176,23 @@ fn bad_input_is_one_line_and_exit_2() {
     assert!(run(&["fully", "--plant", &base, "--tau", "0.1"]).status.success(), "the base file is good");
     let cases: Vec<(String, Vec<&str>)> = vec![
         (linear_with("malformed.toml", "mass = [[2.0", "mass = [[2.0,,"), vec!["malformed.toml", "line 2"]),
-        (linear_with("missing.toml", "input = [[1.0, 0.0], [0.0, 1.0]]\n", ""), vec!["missing.toml", "missing field `input`"]),
-        (linear_with("sizes.toml", "input = [[1.0, 0.0], [0.0, 1.0]]", "input = [[1.0, 0.0]]"), vec!["sizes.toml", "linear.input", "rows"]),
+        (
+            linear_with("missing.toml", "input = [[1.0, 0.0], [0.0, 1.0]]\n", ""),
+            vec!["missing.toml", "missing field `input`"],
+        ),
+        (
+            linear_with("sizes.toml", "input = [[1.0, 0.0], [0.0, 1.0]]", "input = [[1.0, 0.0]]"),
+            vec!["sizes.toml", "linear.input", "rows"],
+        ),
         (linear_with("asym.toml", "[0.5, -2.0]", "[0.7, -2.0]"), vec!["asym.toml", "linear.stiffness", "symmetric"]),
-        (linear_with("notpd.toml", "[[2.0, 0.0]", "[[-2.0, 0.0]"), vec!["notpd.toml", "linear.mass", "positive definite"]),
-        (linear_with("rank.toml", "input = [[1.0, 0.0], [0.0, 1.0]]", "input = [[1.0, 0.0], [2.0, 0.0]]"), vec!["rank.toml", "linear.input", "rank 1 < 2"]),
+        (
+            linear_with("notpd.toml", "[[2.0, 0.0]", "[[-2.0, 0.0]"),
+            vec!["notpd.toml", "linear.mass", "positive definite"],
+        ),
+        (
+            linear_with("rank.toml", "input = [[1.0, 0.0], [0.0, 1.0]]", "input = [[1.0, 0.0], [2.0, 0.0]]"),
+            vec!["rank.toml", "linear.input", "rank 1 < 2"],
+        ),
         (linear_with("nan.toml", "[[2.0, 0.0]", "[[nan, 0.0]"), vec!["nan.toml", "linear.mass", "not a finite number"]),
         (linear_with("typo.toml", "stiffness", "stifness"), vec!["typo.toml", "stifness"]),
     ];
@@ -153,8 +206,14 @@ fn bad_input_is_one_line_and_exit_2() {
     bad(&["fully", "--plant", &base, "--tau", "0.1", "--modal-kp=1", "--modal-kdp=1"], &["--modal-kp", "2 modes"]);
     bad(&["fully", "--plant", &base, "--tau", "0.1", "--modal-kp=1,2"], &["--modal-kdp"]);
     bad(&["mode", "--stiffness", "1", "--kp", "0", "--kdp", "inf", "--tau", "0.1"], &["--kdp", "not a finite number"]);
-    bad(&["mode", "--mass", "0", "--stiffness", "1", "--kp", "0", "--kdp", "1", "--tau", "0.1"], &["--mass", "must be > 0"]);
-    bad(&["chart", "--stiffness", "1", "--tau", "0.1", "--kp-range", "3:1", "--out", "x.svg"], &["--kp-range", "A < B"]);
+    bad(
+        &["mode", "--mass", "0", "--stiffness", "1", "--kp", "0", "--kdp", "1", "--tau", "0.1"],
+        &["--mass", "must be > 0"],
+    );
+    bad(
+        &["chart", "--stiffness", "1", "--tau", "0.1", "--kp-range", "3:1", "--out", "x.svg"],
+        &["--kp-range", "A < B"],
+    );
     bad(&["chart", "--stiffness", "1", "--tau", "0.1", "--out", "x.png"], &["--out", ".svg"]);
     bad(&["linearize"], &["--plant"]);
     let _ = std::fs::remove_dir_all(Path::new(&base).parent().expect("dir"));
@@ -164,8 +223,17 @@ fn bad_input_is_one_line_and_exit_2() {
 fn simulate_checks_fig3_and_refuses_a_fractional_delay() {
     let controller = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
     let v = json(&[
-        "simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller,
-        "--initial", "0.1,-0.1", "--duration", "5", "--format", "json",
+        "simulate",
+        "--plant",
+        &plant("manipulator.toml"),
+        "--controller",
+        &controller,
+        "--initial",
+        "0.1,-0.1",
+        "--duration",
+        "5",
+        "--format",
+        "json",
     ]);
     let last = v[0]["final_deviation"].as_f64().expect("final deviation");
     println!("final max|theta| after 5 s: {last} (Fig. 3: < 1e-3)");
@@ -173,8 +241,21 @@ fn simulate_checks_fig3_and_refuses_a_fractional_delay() {
     assert_eq!(v[0]["samples"], 5001);
     // 0.1 s is 33.3 ticks at 333 Hz: the delay line cannot hold it exactly.
     bad(
-        &["simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller, "--initial", "0.1,-0.1", "--rate", "333"],
+        &[
+            "simulate",
+            "--plant",
+            &plant("manipulator.toml"),
+            "--controller",
+            &controller,
+            "--initial",
+            "0.1,-0.1",
+            "--rate",
+            "333",
+        ],
         &["manipulator-paper.toml", "not a whole number of ticks"],
     );
-    bad(&["simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller, "--initial", "0.1"], &["--initial", "2 coordinates"]);
+    bad(
+        &["simulate", "--plant", &plant("manipulator.toml"), "--controller", &controller, "--initial", "0.1"],
+        &["--initial", "2 coordinates"],
+    );
 }

@@ -38,12 +38,27 @@ fn under_reproduces_eqs_62_to_64() {
 
 #[test]
 fn sweep_draws_fig6_and_agrees_with_roots() {
-    let v = json(&["sweep", "--plant", &dip(), "--kdp", "13.4,-22.5", "--tau-max", "0.3", "--points", "301", "--format", "json"]);
+    let v = json(&[
+        "sweep",
+        "--plant",
+        &dip(),
+        "--kdp",
+        "13.4,-22.5",
+        "--tau-max",
+        "0.3",
+        "--points",
+        "301",
+        "--format",
+        "json",
+    ]);
     let tau: Vec<f64> = v["tau"].as_array().expect("tau").iter().map(num).collect();
     let curve = &v["curves"][0];
     let a: Vec<f64> = curve["abscissa"].as_array().expect("abscissa").iter().map(num).collect();
     assert_eq!(a.len(), 301);
-    println!("abscissa(0) = {}, minimum {} at tau = {}, zero crossings {}", a[0], curve["min_abscissa"], curve["min_tau"], curve["zero_crossings"]);
+    println!(
+        "abscissa(0) = {}, minimum {} at tau = {}, zero crossings {}",
+        a[0], curve["min_abscissa"], curve["min_tau"], curve["zero_crossings"]
+    );
     assert!(a[0].abs() < 1e-9, "starts on the imaginary axis");
     assert!((num(&curve["min_tau"]) - 0.14).abs() <= 0.005, "minimum near 0.14");
     let crossings = curve["zero_crossings"].as_array().expect("crossings");
@@ -53,7 +68,9 @@ fn sweep_draws_fig6_and_agrees_with_roots() {
     for i in [20, 100, 140, 200, 280] {
         let text = format!(
             "plant = \"dip-cart\"\ndof = 2\ninputs = 1\n[pdp]\ntau_s = {}\nposition_gain = [[{}, {}]]\ndelayed_gain = [[-13.4, 22.5]]\n",
-            tau[i], kp[0] + 13.4, kp[1] - 22.5
+            tau[i],
+            kp[0] + 13.4,
+            kp[1] - 22.5
         );
         let file = scratch(&format!("tau{i}.toml"), &text);
         let r = json(&["roots", "--plant", &dip(), "--controller", file.to_str().expect("utf-8"), "--format", "json"]);
@@ -86,14 +103,29 @@ fn region_lqr_and_roots_write_their_files() {
 #[test]
 fn bad_input_of_the_under_actuated_commands() {
     // Mode 2 is unstable (s^2 = 2) and the input cannot reach it.
-    let uncontrollable = scratch("uncontrollable.toml", "[linear]\nmass = [[1.0, 0.0], [0.0, 1.0]]\nstiffness = [[-1.0, 0.0], [0.0, -2.0]]\ninput = [[1.0], [0.0]]\n");
-    bad(&["under", "--plant", uncontrollable.to_str().expect("utf-8"), "--kdp", "1,1"], &["uncontrollable.toml", "cannot be stabilized"]);
+    let uncontrollable = scratch(
+        "uncontrollable.toml",
+        "[linear]\nmass = [[1.0, 0.0], [0.0, 1.0]]\nstiffness = [[-1.0, 0.0], [0.0, -2.0]]\ninput = [[1.0], [0.0]]\n",
+    );
+    bad(
+        &["under", "--plant", uncontrollable.to_str().expect("utf-8"), "--kdp", "1,1"],
+        &["uncontrollable.toml", "cannot be stabilized"],
+    );
     bad(&["lqr", "--plant", uncontrollable.to_str().expect("utf-8")], &["uncontrollable.toml", "LQR"]);
-    bad(&["under", "--plant", &dip(), "--kdp", "-13.4,22.5", "--tau", "0.14"], &["--kdp", "inequality 1 of Eq. (36)", "kdp1"]);
-    bad(&["under", "--plant", &dip(), "--kdp", "13.4,-22.5", "--tau", "0.25"], &["--tau 0.25", "not asymptotically stable", "(0.000000, 0.198627)"]);
+    bad(
+        &["under", "--plant", &dip(), "--kdp", "-13.4,22.5", "--tau", "0.14"],
+        &["--kdp", "inequality 1 of Eq. (36)", "kdp1"],
+    );
+    bad(
+        &["under", "--plant", &dip(), "--kdp", "13.4,-22.5", "--tau", "0.25"],
+        &["--tau 0.25", "not asymptotically stable", "(0.000000, 0.198627)"],
+    );
     bad(&["under", "--plant", &dip(), "--kdp", "13.4"], &["--kdp", "2 (m x n)"]);
     let manipulator = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
-    bad(&["roots", "--plant", &dip(), "--controller", &manipulator], &["manipulator-paper.toml", "dof/inputs", "plant has 2 and 1"]);
+    bad(
+        &["roots", "--plant", &dip(), "--controller", &manipulator],
+        &["manipulator-paper.toml", "dof/inputs", "plant has 2 and 1"],
+    );
     bad(&["sweep", "--plant", &dip(), "--kdp", "1,2,3", "--tau-max", "0.3"], &["--kdp", "has 3 values"]);
     bad(&["under", "--plant", &dip(), "--q", "1,2"], &["--q", "1 or 4 values"]);
     bad(&["linearize", "--plant", &dip(), "--format", "csv"], &["--format csv"]);

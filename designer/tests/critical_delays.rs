@@ -13,8 +13,8 @@ use std::time::Instant;
 
 use designer::closed_loop::DelayedSecondOrder;
 use designer::critical::{
-    CriticalError, Crossing, Direction, Method, critical_delays, critical_delays_first_order,
-    critical_delays_with, direction, stable_intervals,
+    CriticalError, Crossing, Direction, Method, critical_delays, critical_delays_first_order, critical_delays_with,
+    direction, stable_intervals,
 };
 use designer::spectrum::{C64, Dde, SpectrumOptions, roots_right_of};
 use nalgebra::{DMatrix, dmatrix};
@@ -25,11 +25,7 @@ fn one(v: f64) -> DMatrix<f64> {
 }
 
 /// `M q'' + K q + K_d q(t - tau) = 0`.
-fn undamped(
-    mass: DMatrix<f64>,
-    stiffness: DMatrix<f64>,
-    delayed_stiffness: DMatrix<f64>,
-) -> DelayedSecondOrder {
+fn undamped(mass: DMatrix<f64>, stiffness: DMatrix<f64>, delayed_stiffness: DMatrix<f64>) -> DelayedSecondOrder {
     let n = mass.nrows();
     DelayedSecondOrder { mass, damping: DMatrix::zeros(n, n), stiffness, delayed_stiffness, tau: 0.0 }
 }
@@ -73,9 +69,7 @@ fn unstable_count(system: &DelayedSecondOrder, tau: f64) -> usize {
             Ok(spectrum) => {
                 assert!(spectrum.resolved, "spectrum unresolved at tau = {tau}");
                 if nudge != 0.0 {
-                    println!(
-                        "    (engine failed at tau = {tau}: {last:?}; counted at relative offset {nudge:e})"
-                    );
+                    println!("    (engine failed at tau = {tau}: {last:?}; counted at relative offset {nudge:e})");
                 }
                 return spectrum.count_right_of(0.0);
             }
@@ -118,15 +112,10 @@ fn assert_counts_consistent(system: &DelayedSecondOrder, crossings: &[Crossing],
     let mut edges = vec![0.0];
     edges.extend(&taus);
     edges.push(tau_max);
-    let counts: Vec<i64> =
-        edges.windows(2).map(|w| unstable_count(system, 0.5 * (w[0] + w[1])) as i64).collect();
+    let counts: Vec<i64> = edges.windows(2).map(|w| unstable_count(system, 0.5 * (w[0] + w[1])) as i64).collect();
     for (i, tau) in taus.iter().enumerate() {
         let expected: i64 = crossings.iter().filter(|c| (c.tau - tau).abs() <= 1e-12 * tau).map(jump).sum();
-        println!(
-            "    tau = {tau:>14.10}: unstable {} -> {} (reported jump {expected:+})",
-            counts[i],
-            counts[i + 1]
-        );
+        println!("    tau = {tau:>14.10}: unstable {} -> {} (reported jump {expected:+})", counts[i], counts[i + 1]);
         assert_eq!(counts[i + 1] - counts[i], expected, "count change at tau = {tau}");
     }
 }
@@ -239,12 +228,9 @@ fn o4_three_dof_rank_one_crossings_match_oracle_and_sweep() {
         let fd = (root_at(c.tau + h) - root_at(c.tau - h)) / (2.0 * h);
         worst = worst.max((fd - c.ds_dtau).norm() / c.ds_dtau.norm());
     }
-    println!(
-        "O4: ds/dtau vs central differences of the engine's root (h = 1e-5): worst relative error {worst:.1e}"
-    );
+    println!("O4: ds/dtau vs central differences of the engine's root (h = 1e-5): worst relative error {worst:.1e}");
     assert!(worst < 1e-6);
-    let intervals =
-        stable_intervals(&system, &crossings, 20.0, &SpectrumOptions::default()).expect("intervals");
+    let intervals = stable_intervals(&system, &crossings, 20.0, &SpectrumOptions::default()).expect("intervals");
     println!("O4: stable intervals up to 20: {intervals:?}");
     assert_eq!(intervals.first().map(|i| i.0), Some(0.0));
     assert_counts_consistent(&system, &crossings, 20.0);
@@ -301,8 +287,7 @@ fn random_two_input_sweep_residuals_and_engine_counts() {
             Err(e) => panic!("seed {seed}: {e}"),
         };
         let worst = crossings.iter().map(|c| relative_sigma_min(&system, c)).fold(0.0, f64::max);
-        let non_real =
-            crossings.iter().filter(|c| C64::from_polar(1.0, -c.omega * c.tau).im.abs() > 1e-6).count();
+        let non_real = crossings.iter().filter(|c| C64::from_polar(1.0, -c.omega * c.tau).im.abs() > 1e-6).count();
         println!(
             "seed {seed}: {} crossings up to tau = {tau_max} ({non_real} with complex z), worst relative sigma_min = {worst:.1e}",
             crossings.len()
@@ -323,10 +308,7 @@ fn damped_rank_one_loop_uses_the_sweep_consistently() {
     system.damping = DMatrix::from_diagonal(&nalgebra::dvector![0.02, 0.0, 0.01]);
     let crossings = critical_delays(&system, 15.0).expect("critical delays");
     let worst = crossings.iter().map(|c| relative_sigma_min(&system, c)).fold(0.0, f64::max);
-    println!(
-        "damped O4: {} crossings up to tau = 15, worst relative sigma_min = {worst:.1e}",
-        crossings.len()
-    );
+    println!("damped O4: {} crossings up to tau = 15, worst relative sigma_min = {worst:.1e}", crossings.len());
     assert!(!crossings.is_empty() && worst < 1e-10);
     assert_counts_consistent(&system, &crossings, 15.0);
     assert!(matches!(
@@ -407,8 +389,7 @@ fn errors_name_what_is_wrong() {
         assert!(matches!(err, CriticalError::RootAtZero { .. }));
     }
     // Mode 2 is not reached by the delayed term: s = 3i for every delay.
-    let blind =
-        undamped(DMatrix::identity(2, 2), dmatrix![4.0, 0.0; 0.0, 9.0], dmatrix![-1.0, 0.0; 0.0, 0.0]);
+    let blind = undamped(DMatrix::identity(2, 2), dmatrix![4.0, 0.0; 0.0, 9.0], dmatrix![-1.0, 0.0; 0.0, 0.0]);
     for method in [Method::Auto, Method::PhaseSweep] {
         let err = critical_delays_with(&blind, 5.0, method).expect_err("fixed root");
         println!("error ({method:?}): {err}");
@@ -429,12 +410,8 @@ fn errors_name_what_is_wrong() {
     let err = critical_delays_first_order(&a0, &DMatrix::zeros(3, 2), 1.0).expect_err("shape");
     println!("error: {err}");
     assert!(matches!(err, CriticalError::Shape { name: "A1", .. }));
-    let bad_crossing = Crossing {
-        tau: f64::NAN,
-        omega: 1.0,
-        direction: Direction::Stabilizing,
-        ds_dtau: C64::new(0.0, 0.0),
-    };
+    let bad_crossing =
+        Crossing { tau: f64::NAN, omega: 1.0, direction: Direction::Stabilizing, ds_dtau: C64::new(0.0, 0.0) };
     assert!(matches!(
         stable_intervals(&mode, &[bad_crossing], 5.0, &SpectrumOptions::default()),
         Err(CriticalError::BadCrossing(_))
@@ -472,7 +449,5 @@ fn random_first_order_systems_counts_match_directions() {
             assert_eq!(counts[i + 1] - counts[i], jump(c), "seed {seed}, tau = {}", c.tau);
         }
     }
-    println!(
-        "30 random first-order systems (2-4 states): {total} crossings, every count change matches its direction"
-    );
+    println!("30 random first-order systems (2-4 states): {total} crossings, every count change matches its direction");
 }

@@ -72,12 +72,7 @@ fn manipulator() -> Result<Plant, Box<dyn Error>> {
 /// θ at every tick t = k dt, k = 0..=T_END_S/dt, under Eq. (52) with a
 /// delay line of `taps` samples. Stops early (returning the shorter
 /// trajectory) once |θ| exceeds 2π, where the arm has long fallen.
-fn simulate(
-    plant: &Plant,
-    kp: &[[f64; 2]; 2],
-    kdp: &[[f64; 2]; 2],
-    taps: usize,
-) -> Vec<[f64; 2]> {
+fn simulate(plant: &Plant, kp: &[[f64; 2]; 2], kdp: &[[f64; 2]; 2], taps: usize) -> Vec<[f64; 2]> {
     let ticks = (T_END_S / DT_S).round() as usize;
     let (mut q, mut qd) = (THETA0, [0.0; 2]);
     let mut line = DelayLine::filled(taps, THETA0);

@@ -29,11 +29,7 @@ fn coefficients_match_python_control_pade_1_3() {
     let den: Vec<f64> = q.iter().rev().map(|c| c * scale).collect();
     println!("num {num:?} (python-control [-1, 12, -60, 120])");
     println!("den {den:?} (python-control [1, 12, 60, 120])");
-    for (got, want) in num
-        .iter()
-        .zip([-1.0, 12.0, -60.0, 120.0])
-        .chain(den.iter().zip([1.0, 12.0, 60.0, 120.0]))
-    {
+    for (got, want) in num.iter().zip([-1.0, 12.0, -60.0, 120.0]).chain(den.iter().zip([1.0, 12.0, 60.0, 120.0])) {
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
 }
@@ -72,10 +68,7 @@ fn o11_rightmost_root_error_follows_the_table() {
         let rightmost = roots[0];
         let err = (rightmost - O11_ROOT).norm();
         println!("{m:2}   {err:.2e}    {want:.1e}     {rightmost:.14}");
-        assert!(
-            err <= 2.0 * want && err >= want / 2.0,
-            "m = {m}: error {err:e}, table {want:e}"
-        );
+        assert!(err <= 2.0 * want && err >= want / 2.0, "m = {m}: error {err:e}, table {want:e}");
     }
 }
 
@@ -141,14 +134,8 @@ fn matrix_case_and_errors() {
     let spurious = roots.iter().filter(|s| eval(&q, **s * 0.5).norm() < 1e-8).count();
     println!("{spurious} of {} roots are zeros of Q(s tau)", roots.len());
     assert_eq!(spurious, m);
-    let singular = DelayedSecondOrder {
-        mass: DMatrix::zeros(2, 2),
-        ..system.clone()
-    };
+    let singular = DelayedSecondOrder { mass: DMatrix::zeros(2, 2), ..system.clone() };
     assert_eq!(pade_roots(&singular, 3), Err(PadeError::SingularMass));
-    let bad = DelayedSecondOrder {
-        tau: f64::NAN,
-        ..system
-    };
+    let bad = DelayedSecondOrder { tau: f64::NAN, ..system };
     assert_eq!(pade_roots(&bad, 3), Err(PadeError::BadInput));
 }

@@ -59,7 +59,8 @@ fn eq63_eigenvectors_belong_to_the_other_frequencies() {
 #[test]
 fn eq64_sensitivity_inequalities_and_the_papers_design() {
     let (q, r) = weights();
-    let d = design_under(&dip(), &q, &r, &[13.4, -22.5], TauChoice::Given(0.14), 1.0, &SpectrumOptions::default()).unwrap();
+    let d =
+        design_under(&dip(), &q, &r, &[13.4, -22.5], TauChoice::Given(0.14), 1.0, &SpectrumOptions::default()).unwrap();
     let published = [[-1.42, -1.34], [5.26, 1.29]];
     for (s, want) in d.sensitivity.iter().zip(published) {
         let factor = s.coeffs[0] / want[0];
@@ -71,7 +72,10 @@ fn eq64_sensitivity_inequalities_and_the_papers_design() {
     println!("abscissa at tau = 0.14: {}", d.abscissa);
     assert!(d.abscissa < 0.0);
     let (lo, hi) = d.interval_of_tau().expect("0.14 in a stable interval");
-    println!("stable interval ({lo}, {hi}); critical delays {:?}", d.critical_delays.iter().map(|c| (c.tau, c.omega)).collect::<Vec<_>>());
+    println!(
+        "stable interval ({lo}, {hi}); critical delays {:?}",
+        d.critical_delays.iter().map(|c| (c.tau, c.omega)).collect::<Vec<_>>()
+    );
     assert_eq!(lo, 0.0);
     assert!(hi > 0.14 && hi < 0.3, "Fig. 6 crosses zero again before 0.3");
     assert!((hi - d.critical_delays[0].tau).abs() < 1e-12);

@@ -51,7 +51,9 @@ fn damped_sensitivities_of_eq44_match_finite_differences() {
     let plant = o4_plant(damping);
     let kp = dmatrix![0.5, 0.2, -0.1];
     let kdp = dmatrix![0.3, 0.1, 0.05];
-    for (x, pair) in sensitivities(&plant, &eigenpairs(&plant, &kp).unwrap()).iter().zip(eigenpairs(&plant, &kp).unwrap()) {
+    for (x, pair) in
+        sensitivities(&plant, &eigenpairs(&plant, &kp).unwrap()).iter().zip(eigenpairs(&plant, &kp).unwrap())
+    {
         let fd = finite_difference(&plant, &kp, &kdp, pair.s);
         println!("s = {:.6}: Eq. (44) Re ds/dtau = {:.8}, finite difference {:.8}", x.s, x.rate(&kdp), fd.re);
         assert!(pair.s.re < 0.0, "damped step-1 eigenvalues are in the left half plane");

@@ -9,7 +9,7 @@
 mod paper_dip;
 
 use designer::closed_loop::DelayedSecondOrder;
-use designer::spectrum::{C64, Dde, Spectrum, SpectrumOptions, roots_right_of, rightmost};
+use designer::spectrum::{C64, Dde, Spectrum, SpectrumOptions, rightmost, roots_right_of};
 use nalgebra::{DMatrix, dmatrix};
 
 fn scalar(a: f64, b: f64, tau: f64) -> Dde {
@@ -36,7 +36,13 @@ fn o1_lambert_w_roots_of_scalar_dde() {
     // (a, b, tau, W0 root, W1 root)
     let cases = [
         (0.0, -1.0, 1.0, (-0.3181315052047641, 1.337235701430689), (-2.062277729598284, 7.588631178472513)),
-        (0.0, -1.0, std::f64::consts::PI, (0.159403834901978, 0.584717885864480), (-0.2890711546580765, 2.46280867757334)),
+        (
+            0.0,
+            -1.0,
+            std::f64::consts::PI,
+            (0.159403834901978, 0.584717885864480),
+            (-0.2890711546580765, 2.46280867757334),
+        ),
         (-1.0, -2.0, 1.0, (-0.0924843222914664, 1.997282691039464), (-1.363019832881977, 7.807518913600586)),
         (1.0, -2.0, 0.5, (-0.3258184862120253, 1.944957845411886), (-4.146935582757174, 15.04887678465118)),
         (0.5, -1.0, 1.0, (-0.1629092431060126, 0.972478922705943), (-2.073467791378587, 7.524438392325591)),
@@ -71,10 +77,7 @@ fn o5a_triple_root_of_the_optimal_pdp_mode() {
     for tau in [0.1, 1.0, 2.5] {
         let alpha = 1.0 / (tau * tau);
         let beta = 2.0 / (std::f64::consts::E * tau * tau);
-        let dde = Dde {
-            a0: dmatrix![0.0, 1.0; -alpha, 0.0],
-            delayed: vec![(tau, dmatrix![0.0, 0.0; beta, 0.0])],
-        };
+        let dde = Dde { a0: dmatrix![0.0, 1.0; -alpha, 0.0], delayed: vec![(tau, dmatrix![0.0, 0.0; beta, 0.0])] };
         let s = rightmost(&dde, 4.0 / tau, &SpectrumOptions::default()).unwrap();
         let (triple, multiplicity) = find(&s, C64::new(-1.0 / tau, 0.0));
         println!("tau {tau}: triple root {triple:.15} (multiplicity {multiplicity}), published {}", -1.0 / tau);
@@ -127,10 +130,7 @@ fn o7_neuron_demo_with_two_delays() {
     // x' = -k x + beta x(t - tau_s) + [[0, a12],[0, 0]] x(t - tau2) + [[0, 0],[a21, 0]] x(t - tau1)
     let neuron = |a21: f64| Dde {
         a0: dmatrix![-0.5, 0.0; 0.0, -0.5],
-        delayed: vec![
-            (1.5, dmatrix![-1.0, 0.0; 0.0, -1.0]),
-            (0.2, dmatrix![0.0, 1.0; a21, 0.0]),
-        ],
+        delayed: vec![(1.5, dmatrix![-1.0, 0.0; 0.0, -1.0]), (0.2, dmatrix![0.0, 1.0; a21, 0.0])],
     };
     let s = rightmost(&neuron(2.34), 1.0, &SpectrumOptions::default()).unwrap();
     for want in [C64::new(0.3088659978, 0.0), C64::new(-0.0971279524, 0.0), C64::new(-0.4558476549, 1.6884551234)] {
@@ -146,7 +146,10 @@ fn o7_neuron_demo_with_two_delays() {
 fn o10_tds_control_example_needs_adaptive_size() {
     let dde = Dde {
         a0: dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, 1.0, 0.0, 0.0; 0.0, 0.0, -10.0, -4.0; 0.0, 0.0, 4.0, -10.0],
-        delayed: vec![(1.0, dmatrix![3.0, 3.0, 3.0, 3.0; 0.0, -1.5, 0.0, 0.0; 0.0, 0.0, 3.0, -5.0; 0.0, 5.0, 5.0, 5.0])],
+        delayed: vec![(
+            1.0,
+            dmatrix![3.0, 3.0, 3.0, 3.0; 0.0, -1.5, 0.0, 0.0; 0.0, 0.0, 3.0, -5.0; 0.0, 5.0, 5.0, 5.0],
+        )],
     };
     let s = roots_right_of(&dde, -0.5, &SpectrumOptions::default()).unwrap();
     for want in [
@@ -202,7 +205,11 @@ fn second_order_det(k: [[f64; 2]; 2], kd: [[f64; 2]; 2], tau: f64) -> impl Fn(C6
         let e = (-s * tau).exp();
         let id = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
         let a = |i: usize, j: usize| {
-            [s * s * id(i, j) + k[i][j] + kd[i][j] * e, 2.0 * s * id(i, j) - tau * kd[i][j] * e, C64::from(2.0 * id(i, j)) + tau * tau * kd[i][j] * e]
+            [
+                s * s * id(i, j) + k[i][j] + kd[i][j] * e,
+                2.0 * s * id(i, j) - tau * kd[i][j] * e,
+                C64::from(2.0 * id(i, j)) + tau * tau * kd[i][j] * e,
+            ]
         };
         let (p, q, r, t) = (a(0, 0), a(1, 1), a(0, 1), a(1, 0));
         [
@@ -216,7 +223,10 @@ fn second_order_det(k: [[f64; 2]; 2], kd: [[f64; 2]; 2], tau: f64) -> impl Fn(C6
 fn report(spectrum: &Spectrum, want: &[C64], tol: f64) {
     for &w in want {
         let (got, multiplicity) = find(spectrum, w);
-        println!("  expected {w:.14}  computed {got:.14}  (multiplicity {multiplicity}, error {:.1e})", (got - w).norm());
+        println!(
+            "  expected {w:.14}  computed {got:.14}  (multiplicity {multiplicity}, error {:.1e})",
+            (got - w).norm()
+        );
         assert_eq!(multiplicity, 1, "a simple root reported as multiple: {:?}", spectrum.roots);
         assert!((got - w).norm() <= tol, "wanted {w}, nearest {got}: {:?}", spectrum.roots);
     }
@@ -333,5 +343,7 @@ fn fig6_cusp_where_a_complex_pair_becomes_two_real_roots() {
             unresolved = unresolved.max(error);
         }
     }
-    println!("largest abscissa error {worst:.1e} (pairs resolved, down to {closest:.1e} apart), {unresolved:.1e} (pairs unresolved)");
+    println!(
+        "largest abscissa error {worst:.1e} (pairs resolved, down to {closest:.1e} apart), {unresolved:.1e} (pairs unresolved)"
+    );
 }

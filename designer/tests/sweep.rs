@@ -20,7 +20,13 @@ fn dip() -> DelayedSecondOrder {
 /// `q'' + 4 q - q(t - tau) = 0`: a PDP mode whose stability switches back and forth.
 fn switching_mode() -> DelayedSecondOrder {
     let one = |v: f64| DMatrix::from_element(1, 1, v);
-    DelayedSecondOrder { mass: one(1.0), damping: one(0.0), stiffness: one(4.0), delayed_stiffness: one(-1.0), tau: 0.0 }
+    DelayedSecondOrder {
+        mass: one(1.0),
+        damping: one(0.0),
+        stiffness: one(4.0),
+        delayed_stiffness: one(-1.0),
+        tau: 0.0,
+    }
 }
 
 /// The direct computation: `rightmost()` at this delay, retried with one
@@ -71,10 +77,7 @@ fn dip_sweep() -> Sweep {
 fn fig6_rightmost_real_part_of_the_dip() {
     let sweep = dip_sweep();
     let p = &sweep.points;
-    let min = p
-        .iter()
-        .min_by(|a, b| a.abscissa.total_cmp(&b.abscissa))
-        .expect("points");
+    let min = p.iter().min_by(|a, b| a.abscissa.total_cmp(&b.abscissa)).expect("points");
     let cross = crossings(&sweep);
     println!("alpha(0) = {:.3e} (Fig. 6: 0)", p[0].abscissa);
     println!(
@@ -83,21 +86,14 @@ fn fig6_rightmost_real_part_of_the_dip() {
     );
     println!("zero crossings: {cross:?} (Fig. 6: one, before 0.3)");
     for q in p.iter().step_by(20) {
-        println!(
-            "  tau = {:.3}  alpha = {:+.6}  s = {:.5}",
-            q.tau, q.abscissa, q.rightmost
-        );
+        println!("  tau = {:.3}  alpha = {:+.6}  s = {:.5}", q.tau, q.abscissa, q.rightmost);
     }
     assert!(p[0].abscissa.abs() < 1e-9, "all roots on the axis at tau = 0");
     assert!((0.1..=0.2).contains(&min.tau), "minimum at {}", min.tau);
     assert!(min.abscissa < 0.0);
     assert_eq!(cross.len(), 1, "one zero crossing in (0, 0.3]");
     assert!(cross[0] > min.tau && cross[0] < 0.3);
-    assert!(
-        p.iter()
-            .filter(|q| q.tau > 0.0 && q.tau < cross[0])
-            .all(|q| q.abscissa < 0.0)
-    );
+    assert!(p.iter().filter(|q| q.tau > 0.0 && q.tau < cross[0]).all(|q| q.abscissa < 0.0));
     assert!(p.iter().all(|q| q.rightmost.im >= 0.0 && q.rightmost.re == q.abscissa));
 }
 
@@ -114,13 +110,7 @@ fn sweep_agrees_with_rightmost_at_every_grid_point() {
         if diff >= worst.0 {
             worst = (diff, p.tau);
         }
-        assert!(
-            diff <= 1e-8,
-            "tau = {}: sweep {} vs rightmost {}",
-            p.tau,
-            p.abscissa,
-            exact
-        );
+        assert!(diff <= 1e-8, "tau = {}: sweep {} vs rightmost {}", p.tau, p.abscissa, exact);
     }
     println!(
         "301 direct rightmost() calls: {:.1} ms; largest disagreement {:.2e} at tau = {:.3}",
@@ -151,31 +141,19 @@ fn stability_switches_back_and_forth() {
     let mode = switching_mode();
     // A narrower window than the default: at tau ~ 4 the root chains crowd
     // the strip Re > alpha - 1 and rightmost() slows to about a second.
-    let options = SweepOptions {
-        window: 0.25,
-        ..SweepOptions::default()
-    };
+    let options = SweepOptions { window: 0.25, ..SweepOptions::default() };
     let sweep = tau_sweep(&mode, &grid(0.0, 4.5, 451), &options).expect("sweep");
     let (r5, r3, pi) = (5f64.sqrt(), 3f64.sqrt(), std::f64::consts::PI);
     let want = [pi / r5, 2.0 * pi / r3, 3.0 * pi / r5];
     let got = crossings(&sweep);
-    println!(
-        "crossings {got:?}, exact {want:?}; {} checks, {} corrections",
-        sweep.global_checks, sweep.corrections
-    );
+    println!("crossings {got:?}, exact {want:?}; {} checks, {} corrections", sweep.global_checks, sweep.corrections);
     assert_eq!(got.len(), 3);
     for (g, w) in got.iter().zip(want) {
         assert!((g - w).abs() < 1e-3, "crossing {g} vs {w}");
     }
     for p in &sweep.points {
         let exact = direct_abscissa(&mode, p.tau, &options);
-        assert!(
-            (p.abscissa - exact).abs() <= 1e-8,
-            "tau = {}: {} vs {}",
-            p.tau,
-            p.abscissa,
-            exact
-        );
+        assert!((p.abscissa - exact).abs() <= 1e-8, "tau = {}: {} vs {}", p.tau, p.abscissa, exact);
     }
 }
 
@@ -185,36 +163,10 @@ fn bad_inputs_are_typed_errors() {
     assert_eq!(tau_sweep(&dip(), &[], &options), Err(SweepError::BadGrid));
     assert_eq!(tau_sweep(&dip(), &[0.1, 0.1], &options), Err(SweepError::BadGrid));
     assert_eq!(tau_sweep(&dip(), &[-0.1, 0.1], &options), Err(SweepError::BadGrid));
-    assert_eq!(
-        tau_sweep(
-            &dip(),
-            &[0.1],
-            &SweepOptions {
-                check_every: 0,
-                ..options
-            }
-        ),
-        Err(SweepError::BadOptions)
-    );
-    assert_eq!(
-        tau_sweep(
-            &dip(),
-            &[0.1],
-            &SweepOptions {
-                window: f64::NAN,
-                ..options
-            }
-        ),
-        Err(SweepError::BadOptions)
-    );
-    assert_eq!(
-        best_tau(&dip(), 0.2, 0.1, &options),
-        Err(SweepError::BadInterval { lo: 0.2, hi: 0.1 })
-    );
-    let singular = DelayedSecondOrder {
-        mass: DMatrix::zeros(2, 2),
-        ..dip()
-    };
+    assert_eq!(tau_sweep(&dip(), &[0.1], &SweepOptions { check_every: 0, ..options }), Err(SweepError::BadOptions));
+    assert_eq!(tau_sweep(&dip(), &[0.1], &SweepOptions { window: f64::NAN, ..options }), Err(SweepError::BadOptions));
+    assert_eq!(best_tau(&dip(), 0.2, 0.1, &options), Err(SweepError::BadInterval { lo: 0.2, hi: 0.1 }));
+    let singular = DelayedSecondOrder { mass: DMatrix::zeros(2, 2), ..dip() };
     assert_eq!(tau_sweep(&singular, &[0.1], &options), Err(SweepError::BadSystem));
 }
 
@@ -237,17 +189,8 @@ fn newton(system: &DelayedSecondOrder, tau: f64, mut s: C64) -> Option<C64> {
 
 /// The largest real part Newton finds from seeds around the DIP's double root near tau = 0.1402.
 fn newton_max_near_collision(system: &DelayedSecondOrder, tau: f64) -> f64 {
-    let seeds = [
-        C64::new(-2.50, 0.0),
-        C64::new(-2.62, 0.0),
-        C64::new(-2.558, 0.01),
-        C64::new(-2.5584, 0.0),
-    ];
-    seeds
-        .iter()
-        .filter_map(|&z| newton(system, tau, z))
-        .map(|z| z.re)
-        .fold(f64::NEG_INFINITY, f64::max)
+    let seeds = [C64::new(-2.50, 0.0), C64::new(-2.62, 0.0), C64::new(-2.558, 0.01), C64::new(-2.5584, 0.0)];
+    seeds.iter().filter_map(|&z| newton(system, tau, z)).map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[test]
@@ -261,15 +204,7 @@ fn the_minimum_is_a_collision_of_two_real_roots() {
     let options = SweepOptions::default();
     let (tau_best, alpha_best) = best_tau(&system, 0.1, 0.2, &options).expect("best tau");
     let taus = grid(tau_best - 2e-7, tau_best + 2e-7, 41);
-    let sweep = tau_sweep(
-        &system,
-        &taus,
-        &SweepOptions {
-            check_every: 1,
-            ..options
-        },
-    )
-    .expect("sweep");
+    let sweep = tau_sweep(&system, &taus, &SweepOptions { check_every: 1, ..options }).expect("sweep");
     let (mut engine_gap, mut worst) = (0.0_f64, 0.0_f64);
     for p in &sweep.points {
         let independent = newton_max_near_collision(&system, p.tau);
@@ -283,20 +218,12 @@ fn the_minimum_is_a_collision_of_two_real_roots() {
             p.tau,
             p.abscissa
         );
-        assert!(
-            p.abscissa >= alpha_best - 1e-9,
-            "tau = {}: {} below the minimum {alpha_best}",
-            p.tau,
-            p.abscissa
-        );
+        assert!(p.abscissa >= alpha_best - 1e-9, "tau = {}: {} below the minimum {alpha_best}", p.tau, p.abscissa);
     }
     println!("collision: tau* = {tau_best:.10}, alpha* = {alpha_best:.10}; sweep vs Newton within {worst:.1e}");
     println!("rightmost() understates the abscissa within 2e-7 of tau* by up to {engine_gap:.2e}");
     let independent = newton_max_near_collision(&system, tau_best);
-    assert!(
-        (alpha_best - independent).abs() < 1e-7,
-        "best {alpha_best} vs Newton {independent}"
-    );
+    assert!((alpha_best - independent).abs() < 1e-7, "best {alpha_best} vs Newton {independent}");
 }
 
 #[test]
@@ -306,23 +233,13 @@ fn missed_roots_are_corrected_and_backfilled() {
     // finds it counts a correction and continues it back over the points
     // continuation had made, so every point is still exact.
     let mode = switching_mode();
-    let options = SweepOptions {
-        window: 0.02,
-        check_every: 1000,
-        ..SweepOptions::default()
-    };
+    let options = SweepOptions { window: 0.02, check_every: 1000, ..SweepOptions::default() };
     let sweep = tau_sweep(&mode, &grid(3.0, 4.5, 151), &options).expect("sweep");
     println!("{} checks, {} corrections", sweep.global_checks, sweep.corrections);
     assert!(sweep.corrections >= 1);
-    let direct = SweepOptions {
-        window: 0.25,
-        ..options
-    };
-    let worst = sweep
-        .points
-        .iter()
-        .map(|p| (p.abscissa - direct_abscissa(&mode, p.tau, &direct)).abs())
-        .fold(0.0, f64::max);
+    let direct = SweepOptions { window: 0.25, ..options };
+    let worst =
+        sweep.points.iter().map(|p| (p.abscissa - direct_abscissa(&mode, p.tau, &direct)).abs()).fold(0.0, f64::max);
     println!("largest disagreement with rightmost(): {worst:.2e}");
     assert!(worst <= 1e-8);
 }

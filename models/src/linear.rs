@@ -36,10 +36,7 @@ impl LinearModel {
     ) -> Result<Self, ModelError> {
         let n = mass.nrows();
         if n == 0 || mass.ncols() != n {
-            return Err(shape(
-                "linear.mass",
-                format!("must be square and non-empty, is {}x{}", n, mass.ncols()),
-            ));
+            return Err(shape("linear.mass", format!("must be square and non-empty, is {}x{}", n, mass.ncols())));
         }
         let damping = damping.unwrap_or_else(|| DMatrix::zeros(n, n));
         for (field, m, cols) in [
@@ -50,10 +47,7 @@ impl LinearModel {
         ] {
             if m.nrows() != n || cols.is_some_and(|c| m.ncols() != c) {
                 let want = cols.map_or_else(|| format!("{n}xm"), |c| format!("{n}x{c}"));
-                return Err(shape(
-                    field,
-                    format!("is {}x{}, expected {want}", m.nrows(), m.ncols()),
-                ));
+                return Err(shape(field, format!("is {}x{}, expected {want}", m.nrows(), m.ncols())));
             }
             if m.iter().any(|v| !v.is_finite()) {
                 return Err(ModelError::NotFinite { field });
@@ -63,10 +57,7 @@ impl LinearModel {
         if (&mass - mass.transpose()).amax() > 1e-9 * scale {
             return Err(shape("linear.mass", "must be symmetric".into()));
         }
-        let chol = mass
-            .clone()
-            .cholesky()
-            .ok_or(ModelError::MassNotPositiveDefinite)?;
+        let chol = mass.clone().cholesky().ok_or(ModelError::MassNotPositiveDefinite)?;
         Ok(Self {
             minv_k: chol.solve(&stiffness),
             minv_c: chol.solve(&damping),
@@ -82,11 +73,7 @@ impl LinearModel {
     /// Builds the plant of a `[linear]` table of a plant file (rows as
     /// written there; `coordinates` as given or `q1`, `q2`, ...).
     pub fn from_spec(spec: &LinearPlantSpec) -> Result<Self, ModelError> {
-        let damping = spec
-            .damping
-            .as_ref()
-            .map(|c| dmatrix("linear.damping", c))
-            .transpose()?;
+        let damping = spec.damping.as_ref().map(|c| dmatrix("linear.damping", c)).transpose()?;
         let model = Self::new(
             dmatrix("linear.mass", &spec.mass)?,
             damping,
@@ -164,12 +151,7 @@ impl LinearModel {
         let n = self.dof();
         let mut out = DVectorViewMut::from_slice(qdd, n);
         out.fill(0.0);
-        out.gemv(
-            1.0,
-            &self.minv_b,
-            &DVectorView::from_slice(u, self.inputs()),
-            1.0,
-        );
+        out.gemv(1.0, &self.minv_b, &DVectorView::from_slice(u, self.inputs()), 1.0);
         out.gemv(-1.0, &self.minv_c, &DVectorView::from_slice(qd, n), 1.0);
         out.gemv(-1.0, &self.minv_k, &DVectorView::from_slice(q, n), 1.0);
     }
@@ -199,10 +181,7 @@ fn dmatrix(field: &'static str, rows: &Matrix) -> Result<DMatrix<f64>, ModelErro
         return Err(shape(field, "must have at least one non-empty row".into()));
     }
     if let Some(i) = rows.iter().position(|r| r.len() != ncols) {
-        return Err(shape(
-            field,
-            format!("row {i} has {} entries, row 0 has {ncols}", rows[i].len()),
-        ));
+        return Err(shape(field, format!("row {i} has {} entries, row 0 has {ncols}", rows[i].len())));
     }
     Ok(DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
 }
@@ -218,41 +197,15 @@ mod tests {
         let b = DMatrix::from_row_slice(2, 1, &[1.0, 0.0]);
         assert!(LinearModel::new(m.clone(), None, k.clone(), b.clone()).is_ok());
         let indefinite = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert_eq!(
-            LinearModel::new(indefinite, None, k.clone(), b.clone()),
-            Err(ModelError::MassNotPositiveDefinite)
-        );
+        assert_eq!(LinearModel::new(indefinite, None, k.clone(), b.clone()), Err(ModelError::MassNotPositiveDefinite));
         let e = LinearModel::new(m.clone(), None, DMatrix::identity(3, 3), b.clone());
-        assert!(
-            matches!(
-                e,
-                Err(ModelError::Shape {
-                    field: "linear.stiffness",
-                    ..
-                })
-            ),
-            "{e:?}"
-        );
+        assert!(matches!(e, Err(ModelError::Shape { field: "linear.stiffness", .. })), "{e:?}");
         let mut nan = k.clone();
         nan[(0, 1)] = f64::NAN;
         let e = LinearModel::new(m.clone(), Some(nan), k.clone(), b.clone());
-        assert_eq!(
-            e,
-            Err(ModelError::NotFinite {
-                field: "linear.damping"
-            })
-        );
+        assert_eq!(e, Err(ModelError::NotFinite { field: "linear.damping" }));
         let e = LinearModel::new(m, None, k, b).and_then(|p| p.with_coordinates(vec!["x".into()]));
-        assert!(
-            matches!(
-                e,
-                Err(ModelError::Shape {
-                    field: "linear.coordinates",
-                    ..
-                })
-            ),
-            "{e:?}"
-        );
+        assert!(matches!(e, Err(ModelError::Shape { field: "linear.coordinates", .. })), "{e:?}");
         let e = dmatrix("linear.input", &vec![vec![1.0], vec![]]);
         assert!(matches!(e, Err(ModelError::Shape { .. })), "{e:?}");
     }

@@ -80,12 +80,7 @@ pub fn numerical_jacobians(plant: &Plant) -> LinearPlant {
     let input = DMatrix::from_row_slice(n, m, &buf[..n * m]);
     let stiffness = jacobian(n, |x, out| plant.bias(x, &zero, out));
     let damping = jacobian(n, |x, out| plant.bias(&zero, x, out));
-    LinearPlant {
-        mass,
-        damping,
-        stiffness,
-        input,
-    }
+    LinearPlant { mass, damping, stiffness, input }
 }
 
 /// `∂f/∂x` at `x = 0` for `f: Rⁿ → Rⁿ`, by Richardson-extrapolated central

@@ -131,8 +131,7 @@ impl Plant {
             Plant::DipCart(m) => {
                 let (q, p) = (pair(q), m.bias(pair(q), pair(qd)));
                 let b = m.cart_input(q);
-                qdd[..2]
-                    .copy_from_slice(&m.solve_mass(q, [b[0] * u[0] - p[0], b[1] * u[0] - p[1]]));
+                qdd[..2].copy_from_slice(&m.solve_mass(q, [b[0] * u[0] - p[0], b[1] * u[0] - p[1]]));
             }
             Plant::Linear(l) => l.acceleration(q, qd, u, qdd),
         }

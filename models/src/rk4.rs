@@ -25,13 +25,7 @@ impl Rk4 {
     /// An integrator for plants of `dof` degrees of freedom.
     pub fn new(dof: usize) -> Self {
         let z = vec![0.0; dof];
-        Self {
-            qt: z.clone(),
-            vt: z.clone(),
-            acc: z.clone(),
-            sum_v: z.clone(),
-            sum_a: z,
-        }
+        Self { qt: z.clone(), vt: z.clone(), acc: z.clone(), sum_v: z.clone(), sum_a: z }
     }
 
     /// The number of degrees of freedom this integrator was made for.
@@ -46,13 +40,7 @@ impl Rk4 {
     /// If `plant`, `q` or `qd` does not have [`Rk4::dof`] degrees of freedom,
     /// or `u` has fewer entries than the plant has inputs.
     pub fn step(&mut self, plant: &Plant, q: &mut [f64], qd: &mut [f64], u: &[f64], dt: f64) {
-        assert_eq!(
-            plant.dof(),
-            self.dof(),
-            "Rk4 for {} DOF got a plant of {}",
-            self.dof(),
-            plant.dof()
-        );
+        assert_eq!(plant.dof(), self.dof(), "Rk4 for {} DOF got a plant of {}", self.dof(), plant.dof());
         self.step_with(|q, v, a| plant.acceleration(q, v, u, a), q, qd, dt);
     }
 
@@ -70,12 +58,7 @@ impl Rk4 {
         dt: f64,
     ) {
         let n = self.dof();
-        assert!(
-            q.len() == n && qd.len() == n,
-            "Rk4 for {n} DOF got q, q' of {}, {}",
-            q.len(),
-            qd.len()
-        );
+        assert!(q.len() == n && qd.len() == n, "Rk4 for {n} DOF got q, q' of {}, {}", q.len(), qd.len());
         let half = 0.5 * dt;
         // Stage 1 at (q, q').
         accel(q, qd, &mut self.acc);

@@ -50,13 +50,7 @@ impl TwoLink {
     /// and lengths); with them `det M(θ) ≥ 4 m2 l1² l2² (4 m1 + 3 m2 + 12 m3) > 0`
     /// for every θ.
     pub fn new(params: TwoLinkParams) -> Self {
-        let TwoLinkParams {
-            link1_mass: m1,
-            link2_mass: m2,
-            lump_mass: m3,
-            gravity: g,
-            ..
-        } = params;
+        let TwoLinkParams { link1_mass: m1, link2_mass: m2, lump_mass: m3, gravity: g, .. } = params;
         let l1 = params.link1_length / 2.0;
         let l2 = params.link2_length / 2.0;
         Self {
@@ -129,10 +123,7 @@ impl TwoLink {
     pub fn solve_mass(&self, q: [f64; 2], rhs: [f64; 2]) -> [f64; 2] {
         let [[a, b], [_, d]] = self.mass_matrix(q);
         let det = a * d - b * b;
-        [
-            (d * rhs[0] - b * rhs[1]) / det,
-            (a * rhs[1] - b * rhs[0]) / det,
-        ]
+        [(d * rhs[0] - b * rhs[1]) / det, (a * rhs[1] - b * rhs[0]) / det]
     }
 
     /// Kinetic energy `T = ½ θ'ᵀ M(θ) θ'`, times 3 (consistent with Eq. 46).
@@ -174,13 +165,8 @@ mod tests {
         let p = table1();
         let (l1, l2) = (p.link1_length / 2.0, p.link2_length / 2.0);
         let [[a, b], [_, d]] = TwoLink::new(p).mass_matrix([0.0, 0.0]);
-        let want = 4.0
-            * p.link2_mass
-            * l1
-            * l1
-            * l2
-            * l2
-            * (4.0 * p.link1_mass + 3.0 * p.link2_mass + 12.0 * p.lump_mass);
+        let want =
+            4.0 * p.link2_mass * l1 * l1 * l2 * l2 * (4.0 * p.link1_mass + 3.0 * p.link2_mass + 12.0 * p.lump_mass);
         assert!(((a * d - b * b) - want).abs() < 1e-14 * want);
     }
 

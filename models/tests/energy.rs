@@ -53,12 +53,7 @@ fn step_is_step_with_plant_acceleration() {
     let mut rk4 = Rk4::new(2);
     for _ in 0..100 {
         rk4.step(&plant, &mut q1, &mut v1, &[0.5], DT);
-        rk4.step_with(
-            |q, v, a| plant.acceleration(q, v, &[0.5], a),
-            &mut q2,
-            &mut v2,
-            DT,
-        );
+        rk4.step_with(|q, v, a| plant.acceleration(q, v, &[0.5], a), &mut q2, &mut v2, DT);
     }
     assert_eq!((q1, v1), (q2, v2));
 }
@@ -73,8 +68,7 @@ fn eq46_as_printed_violates_energy_conservation() {
     let printed_bias = |q: &[f64], qd: &[f64]| {
         let s = (q[0] - q[1]).sin();
         [
-            6.0 * m2 * l1 * qd[1] * qd[1] * s
-                - 3.0 * (m1 + 2.0 * m2 + 2.0 * m3) * l1 * g * q[0].sin(),
+            6.0 * m2 * l1 * qd[1] * qd[1] * s - 3.0 * (m1 + 2.0 * m2 + 2.0 * m3) * l1 * g * q[0].sin(),
             -6.0 * m2 * l2 * qd[0] * qd[0] * s - 3.0 * m2 * l2 * g * q[1].sin(),
         ]
     };

@@ -13,12 +13,7 @@ use wire::PlantFile;
 /// `max_i |(M q'' + p - B u)_i| / max(|M q''|, |p|, |B u|)` at one state.
 fn residual(plant: &Plant, q: &[f64], qd: &[f64], u: &[f64]) -> f64 {
     let (n, m) = (plant.dof(), plant.inputs());
-    let (mut mm, mut p, mut b, mut qdd) = (
-        vec![0.0; n * n],
-        vec![0.0; n],
-        vec![0.0; n * m],
-        vec![0.0; n],
-    );
+    let (mut mm, mut p, mut b, mut qdd) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n * m], vec![0.0; n]);
     plant.mass_matrix(q, &mut mm);
     plant.bias(q, qd, &mut p);
     plant.input_matrix(q, &mut b);
@@ -41,14 +36,10 @@ fn mechanisms_acceleration_solves_equation_of_motion() {
         for _ in 0..1000 {
             let q = [rng.uniform(-7.0, 7.0), rng.uniform(-7.0, 7.0)];
             let qd = [rng.uniform(-20.0, 20.0), rng.uniform(-20.0, 20.0)];
-            let u: Vec<f64> = (0..plant.inputs())
-                .map(|_| rng.uniform(-5.0, 5.0))
-                .collect();
+            let u: Vec<f64> = (0..plant.inputs()).map(|_| rng.uniform(-5.0, 5.0)).collect();
             worst = worst.max(residual(&plant, &q, &qd, &u));
         }
-        println!(
-            "{name}: worst relative residual of M q'' + p - B u over 1000 states = {worst:.2e}"
-        );
+        println!("{name}: worst relative residual of M q'' + p - B u over 1000 states = {worst:.2e}");
         assert!(worst < 1e-12);
     }
 }
@@ -84,12 +75,9 @@ fn linear_acceleration_is_m_inverse_of_forcing() {
             plant.acceleration(q.as_slice(), qd.as_slice(), u.as_slice(), &mut qdd);
             let err = (DVector::from_column_slice(&qdd) - &want).amax() / want.amax();
             worst = worst.max(err);
-            worst_residual =
-                worst_residual.max(residual(&plant, q.as_slice(), qd.as_slice(), u.as_slice()));
+            worst_residual = worst_residual.max(residual(&plant, q.as_slice(), qd.as_slice(), u.as_slice()));
         }
-        println!(
-            "n = {n:>2}, m = {m}: |q'' - LU solve| {worst:.1e}, residual {worst_residual:.1e}"
-        );
+        println!("n = {n:>2}, m = {m}: |q'' - LU solve| {worst:.1e}, residual {worst_residual:.1e}");
         assert!(worst < 1e-10 && worst_residual < 1e-12);
     }
 }
@@ -103,10 +91,7 @@ fn linear_energy_and_linearization() {
     let qd = DVector::from_fn(5, |_, _| rng.uniform(-1.0, 1.0));
     let want = 0.5 * (qd.dot(&(model.mass() * &qd)) + q.dot(&(model.stiffness() * &q)));
     let e = plant.energy(q.as_slice(), qd.as_slice());
-    assert!(
-        (e - want).abs() < 1e-13 * want.abs().max(1.0),
-        "{e} vs {want}"
-    );
+    assert!((e - want).abs() < 1e-13 * want.abs().max(1.0), "{e} vs {want}");
 
     let exact = plant.linearize();
     assert_eq!(&exact.mass, model.mass());
@@ -130,25 +115,16 @@ fn linear_energy_and_linearization() {
 fn plant_files_build_plants() {
     let (file, plant) = load("manipulator");
     assert!(matches!(plant, Plant::Manipulator(_)));
-    assert_eq!(
-        (plant.dof(), plant.inputs(), plant.coordinates()),
-        (2, 2, file.coordinates())
-    );
+    assert_eq!((plant.dof(), plant.inputs(), plant.coordinates()), (2, 2, file.coordinates()));
     let (file, plant) = load("dip-cart");
     assert!(matches!(plant, Plant::DipCart(_)));
-    assert_eq!(
-        (plant.dof(), plant.inputs(), plant.coordinates()),
-        (2, 1, file.coordinates())
-    );
+    assert_eq!((plant.dof(), plant.inputs(), plant.coordinates()), (2, 1, file.coordinates()));
 
     let text = "[linear]\nmass = [[2.0, 0.0], [0.0, 1.0]]\nstiffness = [[1.0, 0.5], [0.5, 1.0]]\n\
                 input = [[1.0], [0.0]]\ncoordinates = [\"x\", \"phi\"]\n";
     let file = PlantFile::from_toml_str("lin.toml", text).expect("valid");
     let plant = Plant::from_file(&file);
-    assert_eq!(
-        (plant.dof(), plant.inputs(), plant.coordinates()),
-        (2, 1, vec!["x".into(), "phi".into()])
-    );
+    assert_eq!((plant.dof(), plant.inputs(), plant.coordinates()), (2, 1, vec!["x".into(), "phi".into()]));
     let mut b = [0.0; 2];
     plant.input_matrix(&[0.0; 2], &mut b);
     assert_eq!(b, [1.0, 0.0]);
@@ -159,31 +135,16 @@ fn plant_files_build_plants() {
     // Files built by hand are checked by try_from_file.
     let mut bad = file.clone();
     bad.linear = None;
-    assert_eq!(
-        Plant::try_from_file(&bad),
-        Err(ModelError::NotExactlyOneModel)
-    );
+    assert_eq!(Plant::try_from_file(&bad), Err(ModelError::NotExactlyOneModel));
     let mut bad = file;
     if let Some(l) = bad.linear.as_mut() {
         l.mass = vec![vec![1.0, 2.0], vec![2.0, 1.0]];
     }
-    assert_eq!(
-        Plant::try_from_file(&bad),
-        Err(ModelError::MassNotPositiveDefinite)
-    );
+    assert_eq!(Plant::try_from_file(&bad), Err(ModelError::MassNotPositiveDefinite));
     let (mut file, _) = load("dip-cart");
     if let Some(wire::ModelSpec::DipCart(p)) = file.model.as_mut() {
         p.link2_length = 0.0;
     }
     let e = Plant::try_from_file(&file);
-    assert!(
-        matches!(
-            e,
-            Err(ModelError::BadParameter {
-                field: "link2_length",
-                ..
-            })
-        ),
-        "{e:?}"
-    );
+    assert!(matches!(e, Err(ModelError::BadParameter { field: "link2_length", .. })), "{e:?}");
 }

@@ -56,11 +56,7 @@ fn step_and_acceleration_do_not_allocate() {
         )
         .expect("valid"),
     );
-    let plants = [
-        common::load("manipulator").1,
-        common::load("dip-cart").1,
-        linear,
-    ];
+    let plants = [common::load("manipulator").1, common::load("dip-cart").1, linear];
     for plant in &plants {
         let n = plant.dof();
         let mut rk4 = Rk4::new(n);

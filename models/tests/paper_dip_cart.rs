@@ -39,12 +39,7 @@ fn eq56_dip_cart_linearization() {
     println!("Eq. (56), closed form:");
     for i in 0..2 {
         for j in 0..2 {
-            assert_rel(
-                &format!("K~{}{}", i + 1, j + 1),
-                kt[(i, j)],
-                want_k[(i, j)],
-                1e-9,
-            );
+            assert_rel(&format!("K~{}{}", i + 1, j + 1), kt[(i, j)], want_k[(i, j)], 1e-9);
         }
         assert_rel(&format!("B~{}", i + 1), bt[i], want_b[i], 1e-9);
     }
@@ -66,11 +61,7 @@ fn sec42_open_loop_is_unstable() {
     let (tr, det) = (a.trace(), a.determinant());
     let d = (tr * tr / 4.0 - det).sqrt();
     let (lo, hi) = (tr / 2.0 - d, tr / 2.0 + d);
-    println!(
-        "s² = {lo:.6}, {hi:.6}: s = ±{:.6}, ±{:.6}",
-        lo.sqrt(),
-        hi.sqrt()
-    );
+    println!("s² = {lo:.6}, {hi:.6}: s = ±{:.6}, ±{:.6}", lo.sqrt(), hi.sqrt());
     assert!(lo > 0.0 && hi > 0.0);
 }
 

@@ -25,33 +25,15 @@ fn eq48_manipulator_linearization() {
     let p = params(&file);
     let (m1, m2, m3, g) = (p.link1_mass, p.link2_mass, p.lump_mass, p.gravity);
     let (l1, l2) = (p.link1_length / 2.0, p.link2_length / 2.0);
-    let m = [
-        [
-            4.0 * (m1 + 3.0 * m2 + 3.0 * m3) * l1 * l1,
-            6.0 * m2 * l1 * l2,
-        ],
-        [6.0 * m2 * l1 * l2, 4.0 * m2 * l2 * l2],
-    ];
-    let k = [
-        -3.0 * (m1 + 2.0 * m2 + 2.0 * m3) * l1 * g,
-        -3.0 * m2 * l2 * g,
-    ];
+    let m =
+        [[4.0 * (m1 + 3.0 * m2 + 3.0 * m3) * l1 * l1, 6.0 * m2 * l1 * l2], [6.0 * m2 * l1 * l2, 4.0 * m2 * l2 * l2]];
+    let k = [-3.0 * (m1 + 2.0 * m2 + 2.0 * m3) * l1 * g, -3.0 * m2 * l2 * g];
     println!("Eq. (48), closed form:");
     for (i, row) in m.iter().enumerate() {
         for (j, want) in row.iter().enumerate() {
-            assert_rel(
-                &format!("M{}{}", i + 1, j + 1),
-                lin.mass[(i, j)],
-                *want,
-                1e-9,
-            );
+            assert_rel(&format!("M{}{}", i + 1, j + 1), lin.mass[(i, j)], *want, 1e-9);
         }
-        assert_rel(
-            &format!("K{0}{0}", i + 1),
-            lin.stiffness[(i, i)],
-            k[i],
-            1e-9,
-        );
+        assert_rel(&format!("K{0}{0}", i + 1), lin.stiffness[(i, i)], k[i], 1e-9);
     }
     let off = lin.stiffness[(0, 1)].abs().max(lin.stiffness[(1, 0)].abs());
     assert!(off <= 1e-12 * k[1].abs(), "K off-diagonal {off}");
@@ -80,8 +62,5 @@ fn eq49_eq50_modal_decoupling() {
     let tk = t.transpose() * k * t;
     println!("Eq. (49): Tᵀ M T = {tm}Tᵀ K T = {tk}");
     assert!((tm - Matrix2::identity()).amax() < 1e-4, "Tᵀ M T = {tm}");
-    assert!(
-        (tk - Matrix2::new(-23.7834, 0.0, 0.0, -89.0607)).amax() < 1e-2,
-        "Tᵀ K T = {tk}"
-    );
+    assert!((tk - Matrix2::new(-23.7834, 0.0, 0.0, -89.0607)).amax() < 1e-2, "Tᵀ K T = {tk}");
 }

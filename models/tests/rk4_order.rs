@@ -35,11 +35,7 @@ fn rk4_is_fourth_order() {
     let errors: Vec<f64> = dts.iter().map(|&dt| error(dt)).collect();
     for (pair, dt) in errors.windows(2).zip(&dts[1..]) {
         let ratio = pair[0] / pair[1];
-        println!(
-            "dt = {dt:<7} error {:.3e}  ratio {ratio:.2} (order {:.2})",
-            pair[1],
-            ratio.log2()
-        );
+        println!("dt = {dt:<7} error {:.3e}  ratio {ratio:.2} (order {:.2})", pair[1], ratio.log2());
         assert!((14.0..18.0).contains(&ratio), "ratio {ratio}");
     }
 }

@@ -42,7 +42,9 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<(), Failure> {
     let start = Instant::now();
-    for (flag, p) in [("--position-noise-power", args.position_noise_power), ("--velocity-noise-power", args.velocity_noise_power)] {
+    for (flag, p) in
+        [("--position-noise-power", args.position_noise_power), ("--velocity-noise-power", args.velocity_noise_power)]
+    {
         if !(p >= 0.0) || !p.is_finite() {
             return Err(Failure::input(format!("{flag} {p}: must be a finite number >= 0")));
         }

@@ -16,7 +16,18 @@ pub fn bin_dir() -> &'static PathBuf {
     DIR.get_or_init(|| {
         let status = Command::new(env!("CARGO"))
             .args(["build", "--quiet", "--locked", "--bins"])
-            .args(["-p", "plant-proc", "-p", "noise-proc", "-p", "controller-proc", "-p", "wire", "--features", "wire/bus"])
+            .args([
+                "-p",
+                "plant-proc",
+                "-p",
+                "noise-proc",
+                "-p",
+                "controller-proc",
+                "-p",
+                "wire",
+                "--features",
+                "wire/bus",
+            ])
             .current_dir(root())
             .status()
             .expect("cargo build");

@@ -7,7 +7,15 @@ use stack_tests::reference::{Scenario, root};
 use stack_tests::stack::{bin_dir, run_stack};
 
 fn dip(controller: &'static str, rate: u32) -> Scenario {
-    Scenario { plant: "plants/dip-cart.toml", controller, rate, duration: 1.0, initial: vec![0.05, 0.05], noise_power: 0.0, seed: 1 }
+    Scenario {
+        plant: "plants/dip-cart.toml",
+        controller,
+        rate,
+        duration: 1.0,
+        initial: vec![0.05, 0.05],
+        noise_power: 0.0,
+        seed: 1,
+    }
 }
 
 #[test]
@@ -35,12 +43,35 @@ fn unsafe_domain_names_are_refused_by_every_program() {
     let controller = root().join("controllers/dip-cart-lqr.toml");
     for domain in ["a/b", "..", "../x", "x.y", "a b", "x_y", "-x", "*"] {
         let programs: [(&str, Vec<String>); 3] = [
-            ("plant-proc", vec!["--plant".into(), plant.display().to_string(), "--rate=1000".into(), "--duration=1".into(), "--mode=lockstep".into(), "--initial=0,0".into()]),
+            (
+                "plant-proc",
+                vec![
+                    "--plant".into(),
+                    plant.display().to_string(),
+                    "--rate=1000".into(),
+                    "--duration=1".into(),
+                    "--mode=lockstep".into(),
+                    "--initial=0,0".into(),
+                ],
+            ),
             ("noise-proc", vec![]),
-            ("controller-proc", vec!["--plant".into(), plant.display().to_string(), "--controller".into(), controller.display().to_string(), "--rate=1000".into()]),
+            (
+                "controller-proc",
+                vec![
+                    "--plant".into(),
+                    plant.display().to_string(),
+                    "--controller".into(),
+                    controller.display().to_string(),
+                    "--rate=1000".into(),
+                ],
+            ),
         ];
         for (program, args) in programs {
-            let out = Command::new(bin_dir().join(program)).args(&args).arg(format!("--domain={domain}")).output().expect(program);
+            let out = Command::new(bin_dir().join(program))
+                .args(&args)
+                .arg(format!("--domain={domain}"))
+                .output()
+                .expect(program);
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert_eq!(out.status.code(), Some(2), "{program} --domain {domain:?}: {stderr}");
             assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -48,7 +79,20 @@ fn unsafe_domain_names_are_refused_by_every_program() {
         }
         let out = Command::new("bash")
             .arg(root().join("scripts/run-stack.sh"))
-            .args(["--plant", "p", "--controller", "c", "--mode", "wall", "--rate", "1", "--duration", "1", "--initial", "0"])
+            .args([
+                "--plant",
+                "p",
+                "--controller",
+                "c",
+                "--mode",
+                "wall",
+                "--rate",
+                "1",
+                "--duration",
+                "1",
+                "--initial",
+                "0",
+            ])
             .args(["--domain", domain])
             .env("PDP_BIN", bin_dir())
             .output()
@@ -72,8 +116,14 @@ fn flags_of_plant_proc_are_checked_one_line_each() {
         let mut flags = vec![("--rate", "1000"), ("--duration", "2"), ("--initial", "0,0"), ("--mode", "lockstep")];
         flags.retain(|(f, _)| *f != flag);
         flags.push((flag, value));
-        let args: Vec<String> = flags.iter().map(|(f, v)| format!("{f}={v}")).chain(["--domain=t-flags".to_owned()]).collect();
-        let out = Command::new(bin_dir().join("plant-proc")).arg("--plant").arg(&plant).args(&args).output().expect("plant-proc");
+        let args: Vec<String> =
+            flags.iter().map(|(f, v)| format!("{f}={v}")).chain(["--domain=t-flags".to_owned()]).collect();
+        let out = Command::new(bin_dir().join("plant-proc"))
+            .arg("--plant")
+            .arg(&plant)
+            .args(&args)
+            .output()
+            .expect("plant-proc");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{flag} {value}: {stderr}");
         assert!(stderr.contains(expected) && stderr.lines().count() == 1, "{flag} {value}: {stderr}");

@@ -58,8 +58,8 @@ pub struct LqrLaw {
 impl ControllerFile {
     /// Reads, parses and validates the controller file at `path`.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))?;
         Self::from_toml_str(path, &text)
     }
 

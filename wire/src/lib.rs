@@ -23,8 +23,7 @@ pub use controller_file::{ControllerFile, LqrLaw, PdpLaw};
 pub use error::FileError;
 pub use matrix::Matrix;
 pub use plant_file::{
-    DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign,
-    TwoLinkParams,
+    DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign, TwoLinkParams,
 };
 
 #[cfg(feature = "bus")]

@@ -48,10 +48,7 @@ pub(crate) fn check_symmetric(path: &Path, field: &str, m: &Matrix) -> Result<()
                 return Err(FileError::new(
                     path,
                     field,
-                    format!(
-                        "must be symmetric, but [{i}][{j}] = {} and [{j}][{i}] = {}",
-                        m[i][j], m[j][i]
-                    ),
+                    format!("must be symmetric, but [{i}][{j}] = {} and [{j}][{i}] = {}", m[i][j], m[j][i]),
                 ));
             }
         }
@@ -60,11 +57,7 @@ pub(crate) fn check_symmetric(path: &Path, field: &str, m: &Matrix) -> Result<()
 }
 
 /// Checks positive definiteness by an attempted Cholesky factorization.
-pub(crate) fn check_positive_definite(
-    path: &Path,
-    field: &str,
-    m: &Matrix,
-) -> Result<(), FileError> {
+pub(crate) fn check_positive_definite(path: &Path, field: &str, m: &Matrix) -> Result<(), FileError> {
     let n = m.len();
     let mut l = vec![vec![0.0; n]; n];
     for j in 0..n {

@@ -106,8 +106,8 @@ pub struct LinearPlantSpec {
 impl PlantFile {
     /// Reads, parses and validates the plant file at `path`.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))?;
         Self::from_toml_str(path, &text)
     }
 
@@ -115,8 +115,7 @@ impl PlantFile {
     /// for the default name.
     pub fn from_toml_str(path: impl AsRef<Path>, text: &str) -> Result<Self, FileError> {
         let path = path.as_ref();
-        let mut file: Self =
-            toml::from_str(text).map_err(|e| FileError::from_toml(path, text, &e))?;
+        let mut file: Self = toml::from_str(text).map_err(|e| FileError::from_toml(path, text, &e))?;
         if file.name.is_empty() {
             file.name = path.file_stem().map_or("plant".into(), |s| s.to_string_lossy().into());
         }
@@ -144,26 +143,17 @@ impl PlantFile {
     /// Names of the coordinates.
     pub fn coordinates(&self) -> Vec<String> {
         match (&self.model, &self.linear) {
-            (_, Some(l)) => l
-                .coordinates
-                .clone()
-                .unwrap_or_else(|| (1..=l.mass.len()).map(|i| format!("q{i}")).collect()),
+            (_, Some(l)) => {
+                l.coordinates.clone().unwrap_or_else(|| (1..=l.mass.len()).map(|i| format!("q{i}")).collect())
+            }
             _ => vec!["theta1".into(), "theta2".into()],
         }
     }
 
     fn validate(&self, path: &Path) -> Result<(), FileError> {
         match (&self.model, &self.linear) {
-            (Some(_), Some(_)) => Err(FileError::new(
-                path,
-                "file",
-                "has both [model] and [linear]; give exactly one",
-            )),
-            (None, None) => Err(FileError::new(
-                path,
-                "file",
-                "has neither [model] nor [linear]; give exactly one",
-            )),
+            (Some(_), Some(_)) => Err(FileError::new(path, "file", "has both [model] and [linear]; give exactly one")),
+            (None, None) => Err(FileError::new(path, "file", "has neither [model] nor [linear]; give exactly one")),
             (Some(ModelSpec::Manipulator(p) | ModelSpec::DipCart(p)), None) => p.validate(path),
             (None, Some(l)) => l.validate(path),
         }?;
@@ -182,10 +172,18 @@ impl PublishedDesign {
         for (name, v) in [("modal_kp", &self.modal_kp), ("modal_kdp", &self.modal_kdp), ("kdp", &self.kdp)] {
             if let Some(v) = v {
                 if v.len() != dof {
-                    return Err(FileError::new(path, format!("published.{name}"), format!("has {} values for {dof} coordinates", v.len())));
+                    return Err(FileError::new(
+                        path,
+                        format!("published.{name}"),
+                        format!("has {} values for {dof} coordinates", v.len()),
+                    ));
                 }
                 if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(FileError::new(path, format!("published.{name}"), format!("{x} is not a finite number")));
+                    return Err(FileError::new(
+                        path,
+                        format!("published.{name}"),
+                        format!("{x} is not a finite number"),
+                    ));
                 }
             }
         }
@@ -250,7 +248,8 @@ mod tests {
         PlantFile::from_toml_str("p.toml", text)
     }
 
-    const LINEAR: &str = "[linear]\nmass = [[2.0, 0.0], [0.0, 1.0]]\nstiffness = [[1.0, 0.5], [0.5, 1.0]]\ninput = [[1.0], [0.0]]\n";
+    const LINEAR: &str =
+        "[linear]\nmass = [[2.0, 0.0], [0.0, 1.0]]\nstiffness = [[1.0, 0.5], [0.5, 1.0]]\ninput = [[1.0], [0.0]]\n";
 
     #[test]
     fn linear_plant_parses() {

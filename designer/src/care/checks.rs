@@ -63,9 +63,11 @@ pub(super) fn symmetric_eigen(m: &DMatrix<f64>, name: &'static str) -> Result<Sy
         "R" => "symmetric eigensolver on R",
         _ => "symmetric eigensolver on X",
     };
-    SymmetricEigen::try_new((m + m.transpose()) * 0.5, f64::EPSILON, iterations).ok_or(
-        CareError::NoConvergence { stage, iterations, last_change: f64::NAN },
-    )
+    SymmetricEigen::try_new((m + m.transpose()) * 0.5, f64::EPSILON, iterations).ok_or(CareError::NoConvergence {
+        stage,
+        iterations,
+        last_change: f64::NAN,
+    })
 }
 
 /// `R` symmetric positive definite; returns the Cholesky factor of its

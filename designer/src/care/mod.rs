@@ -80,8 +80,8 @@ mod checks;
 mod error;
 mod sign;
 
-pub use error::CareError;
 use checks::*;
+pub use error::CareError;
 use sign::*;
 
 /// Solves `Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0` for its stabilizing solution
@@ -96,12 +96,7 @@ use sign::*;
 /// Every [`CareError`] variant; the input checks come first (shape,
 /// finiteness, `R`, `Q`, stabilizability, detectability), then the
 /// numerical ones.
-pub fn care(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-) -> Result<Care, CareError> {
+pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, CareError> {
     check_shapes(a, b, q, r)?;
     for (name, m) in [("A", a), ("B", b), ("Q", q), ("R", r)] {
         check_finite(name, m)?;
@@ -168,12 +163,7 @@ pub fn care(
 /// # Errors
 ///
 /// As [`care`].
-pub fn lqr(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-) -> Result<Care, CareError> {
+pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, CareError> {
     care(a, b, q, r)
 }
 
@@ -184,13 +174,7 @@ pub fn lqr(
 ///
 /// Returns `NaN` when the shapes do not fit or `R` is not invertible (so
 /// that any `residual < tol` test fails).
-pub fn residual(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-) -> f64 {
+pub fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
     if check_shapes(a, b, q, r).is_err() || x.shape() != a.shape() {
         return f64::NAN;
     }

@@ -6,7 +6,11 @@ use nalgebra::DMatrix;
 use super::*;
 
 /// `sign(H)` for `H = [[A, −G], [−Q, −Aᵀ]]` by the scaled Newton iteration.
-pub(super) fn sign_of_hamiltonian(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, CareError> {
+pub(super) fn sign_of_hamiltonian(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, CareError> {
     let n = a.nrows();
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
@@ -28,11 +32,8 @@ pub(super) fn matrix_sign(z0: &DMatrix<f64>) -> Result<DMatrix<f64>, CareError> 
     let mut z = z0.clone();
     let mut scaling = true;
     let mut previous = f64::INFINITY;
-    let breakdown = |iterations, last_change| CareError::NoConvergence {
-        stage: "matrix sign iteration",
-        iterations,
-        last_change,
-    };
+    let breakdown =
+        |iterations, last_change| CareError::NoConvergence { stage: "matrix sign iteration", iterations, last_change };
     for k in 1..=MAX_SIGN_ITERATIONS {
         let lu = z.clone().lu();
         let Some(inv) = lu.try_inverse() else { return Err(breakdown(k, previous)) };

@@ -30,8 +30,7 @@ pub fn second_order(system: &DelayedSecondOrder, omega: f64, tau: f64) -> Result
     let s = C64::new(0.0, omega);
     let e = (-s * tau).exp();
     let c = |m: &DMatrix<f64>| m.map(C64::from);
-    let (m, d, k, kd) =
-        (c(&system.mass), c(&system.damping), c(&system.stiffness), c(&system.delayed_stiffness));
+    let (m, d, k, kd) = (c(&system.mass), c(&system.damping), c(&system.stiffness), c(&system.delayed_stiffness));
     let delta = &m * (s * s) + &d * s + &k + &kd * e;
     let d_tau = &kd * (-s * e);
     let d_s = &m * (s * 2.0) + &d - &kd * (e * tau);

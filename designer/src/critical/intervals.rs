@@ -52,8 +52,7 @@ pub fn stable_intervals_first_order(
 
 /// Whether the engine finds no root with `Re s >= 0`.
 fn all_stable(dde: &Dde, tau: f64, options: &SpectrumOptions) -> Result<bool, CriticalError> {
-    let spectrum =
-        roots_right_of(dde, 0.0, options).map_err(|source| CriticalError::Spectrum { tau, source })?;
+    let spectrum = roots_right_of(dde, 0.0, options).map_err(|source| CriticalError::Spectrum { tau, source })?;
     if !spectrum.resolved {
         return Err(CriticalError::Unresolved { tau });
     }

@@ -216,15 +216,13 @@ impl Sweep {
     fn run(mut self) -> Result<Vec<Family>, CriticalError> {
         let p = &self.pencil;
         let at_zero = &p.p0 + &p.q;
-        let ratio = at_zero.svd(false, false).singular_values.min()
-            / (p.p0.norm() + p.q.norm()).max(f64::MIN_POSITIVE);
+        let ratio = at_zero.svd(false, false).singular_values.min() / (p.p0.norm() + p.q.norm()).max(f64::MIN_POSITIVE);
         if ratio <= 1e-12 {
             return Err(CriticalError::RootAtZero { ratio });
         }
         if p.q.iter().all(|v| *v == C64::new(0.0, 0.0)) {
             // No delayed term: the roots do not move with tau.
-            let fixed =
-                p.eigenvalues(&p.branches(0.0)?).into_iter().find(|l| l.re.abs() <= 1e-12 * p.frequency);
+            let fixed = p.eigenvalues(&p.branches(0.0)?).into_iter().find(|l| l.re.abs() <= 1e-12 * p.frequency);
             return match fixed {
                 Some(l) => Err(CriticalError::FixedImaginaryRoot { omega: l.im.abs() }),
                 None => Ok(vec![]),
@@ -233,8 +231,7 @@ impl Sweep {
         let d = p.p0.nrows() * if matches!(p.eigen, Eigen::Undamped { .. }) { 2 } else { 1 };
         let points = 2 * (64 + 2 * d);
         let step = 2.0 * PI / points as f64;
-        let samples =
-            (0..points).map(|k| self.sample((k as f64 + 0.5) * step)).collect::<Result<Vec<_>, _>>()?;
+        let samples = (0..points).map(|k| self.sample((k as f64 + 0.5) * step)).collect::<Result<Vec<_>, _>>()?;
         let mut wrap = samples[0].clone();
         wrap.phi += 2.0 * PI;
         let intervals: Vec<(&Sample, &Sample)> =
@@ -246,12 +243,8 @@ impl Sweep {
             self.resolve((*a).clone(), (*b).clone())?;
         }
         let floor = 1e-10 * self.pencil.frequency;
-        let mut families: Vec<Family> = self
-            .roots
-            .iter()
-            .filter(|r| r.omega > floor)
-            .map(|r| Family { phi: r.phi, omega: r.omega })
-            .collect();
+        let mut families: Vec<Family> =
+            self.roots.iter().filter(|r| r.omega > floor).map(|r| Family { phi: r.phi, omega: r.omega }).collect();
         families.sort_by(|a, b| a.omega.total_cmp(&b.omega).then(a.phi.total_cmp(&b.phi)));
         Ok(families)
     }
@@ -360,10 +353,7 @@ impl Sweep {
         let p = &self.pencil;
         let (mut phi, mut omega) = (phi0, omega0);
         let trace_of_product = |a: &DMatrix<C64>, b: &DMatrix<C64>| -> C64 {
-            (0..a.nrows())
-                .flat_map(|j| (0..a.ncols()).map(move |k| (j, k)))
-                .map(|(j, k)| a[(j, k)] * b[(k, j)])
-                .sum()
+            (0..a.nrows()).flat_map(|j| (0..a.ncols()).map(move |k| (j, k))).map(|(j, k)| a[(j, k)] * b[(k, j)]).sum()
         };
         for _ in 0..100 {
             let Some(inverse) = p.delta(phi, omega).lu().try_inverse() else { return Some((phi, omega)) };

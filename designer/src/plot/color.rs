@@ -3,8 +3,7 @@
 
 /// Eight distinguishable colours for curves (Okabe-Ito, readable by
 /// colour-blind readers), in the order [`series_color`] hands them out.
-pub const SERIES: [&str; 8] =
-    ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
+pub const SERIES: [&str; 8] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
 
 /// The `i`-th colour of [`SERIES`], cycling.
 pub fn series_color(i: usize) -> String {

@@ -40,12 +40,7 @@ impl Bounds {
 pub fn clip_segment(p: Point, q: Point, b: &Bounds) -> Option<(f64, f64)> {
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
-    for (denominator, numerator) in [
-        (-dx, p.0 - b.x0),
-        (dx, b.x1 - p.0),
-        (-dy, p.1 - b.y0),
-        (dy, b.y1 - p.1),
-    ] {
+    for (denominator, numerator) in [(-dx, p.0 - b.x0), (dx, b.x1 - p.0), (-dy, p.1 - b.y0), (dy, b.y1 - p.1)] {
         if denominator == 0.0 {
             if numerator < 0.0 {
                 return None;
@@ -156,9 +151,7 @@ pub fn clip_polygon(polygon: &[Point], h: &HalfPlane) -> Vec<Point> {
 /// The intersection of half-planes within `bounds`, as a convex polygon
 /// (empty, or fewer than three points, if the region misses the rectangle).
 pub fn region_polygon(half_planes: &[HalfPlane], bounds: &Bounds) -> Vec<Point> {
-    half_planes
-        .iter()
-        .fold(bounds.corners(), |polygon, h| clip_polygon(&polygon, h))
+    half_planes.iter().fold(bounds.corners(), |polygon, h| clip_polygon(&polygon, h))
 }
 
 /// Whether `p` lies inside the polygon (even-odd rule).

@@ -62,12 +62,8 @@ impl Layout {
 /// The layout of `fig`, the legend where [`Figure::legend`] asked.
 pub(super) fn layout(fig: &Figure) -> Layout {
     let wanted = if fig.legend.is_empty() { LegendPosition::Hidden } else { fig.legend_position };
-    let corners = [
-        LegendPosition::TopRight,
-        LegendPosition::TopLeft,
-        LegendPosition::BottomRight,
-        LegendPosition::BottomLeft,
-    ];
+    let corners =
+        [LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight, LegendPosition::BottomLeft];
     match wanted {
         LegendPosition::Auto => {
             let mut inner = layout_for(fig, Placement::Inner);
@@ -148,11 +144,7 @@ fn layout_for(fig: &Figure, placement: Placement) -> Layout {
     let left_for = |label_w: f64| PAD_PX + y_label_band + label_w + 6.0 + TICK_LEN_PX;
     let (_, _, first_w) = y_axis((h - top - bottom).max(40.0));
     let plot_w = (w - left_for(first_w) - right).max(40.0);
-    let cols = if placement == Placement::Below {
-        (((plot_w - 10.0) / entry_w) as usize).clamp(1, entries)
-    } else {
-        1
-    };
+    let cols = if placement == Placement::Below { (((plot_w - 10.0) / entry_w) as usize).clamp(1, entries) } else { 1 };
     let size = legend_size(cols);
     if placement == Placement::Below {
         bottom += size.1 + 10.0;
@@ -228,9 +220,9 @@ fn covers_data(fig: &Figure, l: &Layout, at: (f64, f64)) -> bool {
                     || boxed.corners().iter().any(|&c| polygon_contains(&px, c))
                     || (0..px.len()).any(|i| clip_segment(px[i], px[(i + 1) % px.len()], &boxed).is_some()))
         }
-        Item::Line { runs, .. } => runs.iter().any(|run| {
-            run.windows(2).any(|w| clip_segment(l.px(w[0]), l.px(w[1]), &boxed).is_some())
-        }),
+        Item::Line { runs, .. } => {
+            runs.iter().any(|run| run.windows(2).any(|w| clip_segment(l.px(w[0]), l.px(w[1]), &boxed).is_some()))
+        }
         Item::Markers { points, radius_px, .. } => points.iter().any(|&p| {
             let (x, y) = l.px(p);
             x + radius_px > boxed.x0 && x - radius_px < boxed.x1 && y + radius_px > boxed.y0 && y - radius_px < boxed.y1

@@ -57,14 +57,22 @@ fn grid(s: &mut String, l: &Layout) {
         let x = l.x.to_px(v);
         if x > a.x0 + 0.5 && x < a.x1 - 0.5 {
             let line = format!(r#"x1="{0}" y1="{1}" x2="{0}" y2="{2}""#, num(x), num(a.y0), num(a.y1));
-            if v == 0.0 { zero.push(line) } else { let _ = writeln!(s, "<line {line}/>"); }
+            if v == 0.0 {
+                zero.push(line)
+            } else {
+                let _ = writeln!(s, "<line {line}/>");
+            }
         }
     }
     for &v in &l.y_ticks {
         let y = l.y.to_px(v);
         if y > a.y0 + 0.5 && y < a.y1 - 0.5 {
             let line = format!(r#"x1="{1}" y1="{0}" x2="{2}" y2="{0}""#, num(y), num(a.x0), num(a.x1));
-            if v == 0.0 { zero.push(line) } else { let _ = writeln!(s, "<line {line}/>"); }
+            if v == 0.0 {
+                zero.push(line)
+            } else {
+                let _ = writeln!(s, "<line {line}/>");
+            }
         }
     }
     for line in zero {

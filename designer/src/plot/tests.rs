@@ -121,10 +121,16 @@ fn sample_chart() -> Figure {
     let xs: Vec<f64> = (0..=n).map(|i| kp.0 + (kp.1 - kp.0) * i as f64 / n as f64).collect();
     let ys: Vec<f64> = (0..=n).map(|j| kdp.0 + (kdp.1 - kdp.0) * j as f64 / n as f64).collect();
     // Line j of Eq. (10): (-1)^j k_dp = -k_p - j² π².
-    let line_j = |j: i32, x: f64| (-x - f64::from(j * j) * std::f64::consts::PI.powi(2)) * f64::from((-1i32).pow(j as u32));
+    let line_j =
+        |j: i32, x: f64| (-x - f64::from(j * j) * std::f64::consts::PI.powi(2)) * f64::from((-1i32).pow(j as u32));
     let count = |x: f64, y: f64| -> usize {
-        let above: usize = (0..5).map(|j| usize::from(if j % 2 == 0 { y > line_j(j, x) } else { y < line_j(j, x) })).sum();
-        match above { 0 => 2, a if a % 2 == 1 && y > 0.0 && a < 5 => 0, a => a }
+        let above: usize =
+            (0..5).map(|j| usize::from(if j % 2 == 0 { y > line_j(j, x) } else { y < line_j(j, x) })).sum();
+        match above {
+            0 => 2,
+            a if a % 2 == 1 && y > 0.0 && a < 5 => 0,
+            a => a,
+        }
     };
     fig.cells(&xs, &ys, |i, j| Some(count_color(count(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1])))));
     for j in 0..5 {
@@ -144,7 +150,8 @@ fn sample_chart() -> Figure {
 
 /// Fig. 5: the inequalities (64) and the paper's choice of K_dp.
 fn sample_region() -> Figure {
-    let mut fig = Figure::new("Stability region of Eq. (64)", "k_dp1", "k_dp2", (-40.0, 40.0), (-40.0, 40.0)).size(640, 560);
+    let mut fig =
+        Figure::new("Stability region of Eq. (64)", "k_dp1", "k_dp2", (-40.0, 40.0), (-40.0, 40.0)).size(640, 560);
     let eq64 = [HalfPlane::new(0.0, 5.26, 1.29), HalfPlane::new(0.0, -1.42, -1.34)];
     fig.half_plane(&eq64[0], "#56B4E9", 0.25, Some("5.26 k_dp1 + 1.29 k_dp2 > 0"));
     fig.half_plane(&eq64[1], "#E69F00", 0.25, Some("−1.42 k_dp1 − 1.34 k_dp2 > 0"));
@@ -158,12 +165,27 @@ fn sample_region() -> Figure {
 
 /// Fig. 6-like loci: lines with a NaN gap, a dashed one, values off scale.
 fn sample_loci() -> Figure {
-    let mut fig = Figure::new("Locus of the dominant root's real part <Re s>", "τ (s)", "max Re s (1/s)", (0.0, 0.2), (-3.0, 1.0));
+    let mut fig = Figure::new(
+        "Locus of the dominant root's real part <Re s>",
+        "τ (s)",
+        "max Re s (1/s)",
+        (0.0, 0.2),
+        (-3.0, 1.0),
+    );
     let taus: Vec<f64> = (0..=200).map(|i| 0.2 * f64::from(i) / 200.0).collect();
     for (i, gain) in [0.5, 1.0, 2.0].iter().enumerate() {
         let pts: Vec<Point> = taus
             .iter()
-            .map(|&t| (t, if (0.09..0.1).contains(&t) && i == 0 { f64::NAN } else { -gain * 25.0 * t + 40.0 * gain * t * t + 0.2 * f64::from(i as u32) - 0.5 }))
+            .map(|&t| {
+                (
+                    t,
+                    if (0.09..0.1).contains(&t) && i == 0 {
+                        f64::NAN
+                    } else {
+                        -gain * 25.0 * t + 40.0 * gain * t * t + 0.2 * f64::from(i as u32) - 0.5
+                    },
+                )
+            })
             .collect();
         let style = LineStyle { color: series_color(i), width_px: 2.0, dashed: i == 2 };
         fig.line(&pts, &style, Some(&format!("K_dp × {gain} & friends")));

@@ -46,8 +46,7 @@ fn interpolation_row(x: &[f64], t: f64) -> Vec<f64> {
         row[j] = 1.0;
         return row;
     }
-    let weight =
-        |j: usize| (if j.is_multiple_of(2) { 1.0 } else { -1.0 }) * if j == 0 || j == n { 0.5 } else { 1.0 };
+    let weight = |j: usize| (if j.is_multiple_of(2) { 1.0 } else { -1.0 }) * if j == 0 || j == n { 0.5 } else { 1.0 };
     let terms: Vec<f64> = (0..=n).map(|j| weight(j) / (t - x[j])).collect();
     let total: f64 = terms.iter().sum();
     terms.iter().map(|v| v / total).collect()
@@ -169,4 +168,3 @@ mod tests {
         assert!((v - 0.3_f64.powi(6)).abs() < 1e-14);
     }
 }
-

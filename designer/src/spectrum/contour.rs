@@ -222,7 +222,8 @@ mod tests {
 
     #[test]
     fn newton_identities_recover_the_roots() {
-        let want = [C64::new(0.3, 0.0), C64::new(-0.2, 0.1), C64::new(0.0, 0.5), C64::new(-0.4, -0.3), C64::new(0.1, 0.1)];
+        let want =
+            [C64::new(0.3, 0.0), C64::new(-0.2, 0.1), C64::new(0.0, 0.5), C64::new(-0.4, -0.3), C64::new(0.1, 0.1)];
         for m in 1..=want.len() {
             let sums: Vec<C64> = (0..=m).map(|k| want[..m].iter().map(|z| z.powu(k as u32)).sum()).collect();
             let got = roots_from_sums(&sums, m).expect("roots");

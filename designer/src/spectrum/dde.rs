@@ -49,8 +49,6 @@ impl Dde {
     /// `|s| <= |A0| + sum_k |A_k| e^{-r tau_k}` (spectral norms).
     pub fn root_radius(&self, r: f64) -> f64 {
         let norm = |m: &DMatrix<f64>| m.clone().svd(false, false).singular_values.max();
-        self.delayed
-            .iter()
-            .fold(norm(&self.a0), |acc, (tau, a)| acc + norm(a) * (-r * tau).exp())
+        self.delayed.iter().fold(norm(&self.a0), |acc, (tau, a)| acc + norm(a) * (-r * tau).exp())
     }
 }

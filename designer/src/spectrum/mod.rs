@@ -71,11 +71,7 @@ impl Spectrum {
     /// root on the imaginary axis (to a relative `1e-10`) counts, since it
     /// rules out asymptotic stability.
     pub fn unstable_count(&self) -> usize {
-        self.roots
-            .iter()
-            .filter(|r| r.s.re >= -ON_LINE * (1.0 + r.s.norm()))
-            .map(|r| r.multiplicity)
-            .sum()
+        self.roots.iter().filter(|r| r.s.re >= -ON_LINE * (1.0 + r.s.norm())).map(|r| r.multiplicity).sum()
     }
 }
 
@@ -106,11 +102,7 @@ pub enum SpectrumError {
 }
 
 /// Every characteristic root of `dde` with real part `>= right_of`.
-pub fn roots_right_of(
-    dde: &Dde,
-    right_of: f64,
-    options: &SpectrumOptions,
-) -> Result<Spectrum, SpectrumError> {
+pub fn roots_right_of(dde: &Dde, right_of: f64, options: &SpectrumOptions) -> Result<Spectrum, SpectrumError> {
     check(dde)?;
     let d = dde.dim();
     let tau = dde.tau_max();
@@ -190,8 +182,7 @@ fn spectrum(roots: Vec<Root>, right_of: f64, n: usize, d: usize, resolved: bool)
 fn same_roots(a: &[Root], b: &[Root]) -> bool {
     let total = |r: &[Root]| r.iter().map(|x| x.multiplicity).sum::<usize>();
     let crowded = |list: &[Root], x: &Root| {
-        x.multiplicity > 1
-            || list.iter().any(|y| y.s != x.s && (y.s - x.s).norm() <= GROUP * (1.0 + x.s.norm()))
+        x.multiplicity > 1 || list.iter().any(|y| y.s != x.s && (y.s - x.s).norm() <= GROUP * (1.0 + x.s.norm()))
     };
     let close = |x: &Root, y: &Root| {
         let tol = if crowded(a, x) || crowded(b, y) { 2.0 * GROUP } else { 1e-7 };

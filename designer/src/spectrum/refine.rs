@@ -43,9 +43,6 @@ pub(crate) fn newton(dde: &Dde, s0: C64) -> (C64, bool) {
 pub(crate) fn residual(dde: &Dde, s: C64) -> f64 {
     let (delta, _) = dde.characteristic(s);
     let norm = |m: &nalgebra::DMatrix<f64>| m.clone().svd(false, false).singular_values.max();
-    let terms = dde
-        .delayed
-        .iter()
-        .fold(s.norm() + norm(&dde.a0), |acc, (tau, a)| acc + norm(a) * (-s.re * tau).exp());
+    let terms = dde.delayed.iter().fold(s.norm() + norm(&dde.a0), |acc, (tau, a)| acc + norm(a) * (-s.re * tau).exp());
     delta.svd(false, false).singular_values.min() / terms.max(f64::MIN_POSITIVE)
 }

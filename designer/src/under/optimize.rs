@@ -59,7 +59,8 @@ pub fn optimize(
             .and_then(|dde| rightmost(&dde, 0.0, options).ok())
             .map_or(f64::INFINITY, |s| s.abscissa())
     };
-    let start: Vec<f64> = kdp0.row_iter().flat_map(|r| r.iter().copied().collect::<Vec<_>>()).chain([tau0.ln()]).collect();
+    let start: Vec<f64> =
+        kdp0.row_iter().flat_map(|r| r.iter().copied().collect::<Vec<_>>()).chain([tau0.ln()]).collect();
     let mut best = (start.clone(), objective(&start));
     for scale in [1.0, 0.5, 2.0] {
         let x0: Vec<f64> = start.iter().enumerate().map(|(i, v)| if i < m * n { v * scale } else { *v }).collect();

@@ -81,7 +81,11 @@ pub fn first_order_plant(plant: &LinearPlant) -> Option<(DMatrix<f64>, DMatrix<f
 }
 
 /// Step 1 with state weight `q` (2n x 2n) and input weight `r` (m x m).
-pub fn position_feedback(plant: &LinearPlant, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<PositionFeedback, Step1Error> {
+pub fn position_feedback(
+    plant: &LinearPlant,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<PositionFeedback, Step1Error> {
     let n = plant.mass.nrows();
     if q.shape() != (2 * n, 2 * n) || r.shape() != (plant.input.ncols(), plant.input.ncols()) {
         return Err(Step1Error::Weights(format!(
@@ -122,7 +126,8 @@ pub fn eigenpairs(plant: &LinearPlant, kp: &DMatrix<f64>) -> Option<Vec<Eigenpai
     a.view_mut((0, n), (n, n)).fill_with_identity();
     a.view_mut((n, 0), (n, n)).copy_from(&-lu.solve(&stiffness)?);
     a.view_mut((n, n), (n, n)).copy_from(&-lu.solve(&plant.damping)?);
-    let mut values: Vec<C64> = a.complex_eigenvalues().iter().copied().filter(|s| s.im >= -1e-12 * (1.0 + s.norm())).collect();
+    let mut values: Vec<C64> =
+        a.complex_eigenvalues().iter().copied().filter(|s| s.im >= -1e-12 * (1.0 + s.norm())).collect();
     values.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
     values.truncate(n);
     let c = |m: &DMatrix<f64>| m.map(C64::from);

@@ -33,10 +33,7 @@ pub fn assert_printed(label: &str, computed: f64, printed: &str) {
         "{label:>10}: computed {computed:>+.12}  published {printed:>12}  (diff {diff:.1e}, {:.1e} relative)",
         diff / value.abs()
     );
-    assert!(
-        diff <= half_unit * (1.0 + 1e-9),
-        "{label}: {computed} does not round to {printed}"
-    );
+    assert!(diff <= half_unit * (1.0 + 1e-9), "{label}: {computed} does not round to {printed}");
 }
 
 /// Asserts `|a - b| <= rel * max(|a|, |b|)`, printing both.

@@ -44,7 +44,12 @@ pub fn await_stack(bus: &Bus, expected: Expected, timeout: Duration) -> Result<(
         if start.elapsed() >= timeout {
             return Err(BusError::message(
                 "start-up",
-                format!("after {:.1} s still waiting for {} in domain {:?}", timeout.as_secs_f64(), missing.join(", "), bus.domain().name()),
+                format!(
+                    "after {:.1} s still waiting for {} in domain {:?}",
+                    timeout.as_secs_f64(),
+                    missing.join(", "),
+                    bus.domain().name()
+                ),
             ));
         }
         std::thread::sleep(Duration::from_millis(2));

@@ -106,7 +106,8 @@ impl Bus {
     /// The publishing end of `topic`.
     pub fn outlet<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<Outlet<T>, BusError> {
         let (data, events) = self.services(topic)?;
-        let publisher = data.publisher_builder().max_loaned_samples(2).create().map_err(|e| BusError::new(topic.name, e))?;
+        let publisher =
+            data.publisher_builder().max_loaned_samples(2).create().map_err(|e| BusError::new(topic.name, e))?;
         let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;
         Ok(Outlet { publisher, notifier, topic })
     }

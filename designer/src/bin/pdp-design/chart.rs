@@ -25,9 +25,19 @@ struct Summary {
 
 pub fn run(args: &ChartArgs, format: Format) -> Result<(), CliError> {
     if args.out.extension().and_then(|e| e.to_str()) != Some("svg") {
-        return Err(CliError::input(format!("--out {}: the chart is written as SVG; name a .svg file", args.out.display())));
+        return Err(CliError::input(format!(
+            "--out {}: the chart is written as SVG; name a .svg file",
+            args.out.display()
+        )));
     }
-    let mode = ModalEquation { mass: args.mass, damping: args.damping, stiffness: args.stiffness, kp: 0.0, kdp: 0.0, tau: args.tau };
+    let mode = ModalEquation {
+        mass: args.mass,
+        damping: args.damping,
+        stiffness: args.stiffness,
+        kp: 0.0,
+        kdp: 0.0,
+        tau: args.tau,
+    };
     let (kp0, kdp0) = default_ranges(args.mass, args.stiffness, args.tau);
     let n = args.resolution as usize;
     let tty = std::io::stderr().is_terminal();

@@ -6,7 +6,7 @@ use designer::spectrum::SpectrumOptions;
 use serde::Serialize;
 use wire::{ControllerFile, PdpLaw};
 
-use crate::args::{FullyArgs, Format};
+use crate::args::{Format, FullyArgs};
 use crate::error::CliError;
 use crate::inputs::{LoadedPlant, load_plant, write_file};
 use crate::output::{matrix_text, print_json, rows};
@@ -54,14 +54,21 @@ pub fn run(args: &FullyArgs, format: Format) -> Result<(), CliError> {
         (Some(kp), Some(kdp)) => (ModalGains::Given { kp: kp.0.clone(), kdp: kdp.0.clone() }, "given"),
         _ => (ModalGains::FastestDecay, "fastest-decay"),
     };
-    let design = design_fully(&loaded.linear, args.tau, &gains, &options).map_err(|e| explain(&loaded, &args.plant, e))?;
+    let design =
+        design_fully(&loaded.linear, args.tau, &gains, &options).map_err(|e| explain(&loaded, &args.plant, e))?;
     // Beside an automatic design, the published one for the same plant.
     let published = match (&gains, &loaded.file.published) {
         (ModalGains::FastestDecay, Some(p)) => match (&p.modal_kp, &p.modal_kdp) {
             (Some(kp), Some(kdp)) => {
                 let given = ModalGains::Given { kp: kp.clone(), kdp: kdp.clone() };
-                let d = design_fully(&loaded.linear, args.tau, &given, &options).map_err(|e| explain(&loaded, &args.plant, e))?;
-                Some(PublishedJson { source: p.source.clone(), modal_kp: kp.clone(), modal_kdp: kdp.clone(), abscissa: d.abscissa })
+                let d = design_fully(&loaded.linear, args.tau, &given, &options)
+                    .map_err(|e| explain(&loaded, &args.plant, e))?;
+                Some(PublishedJson {
+                    source: p.source.clone(),
+                    modal_kp: kp.clone(),
+                    modal_kdp: kdp.clone(),
+                    abscissa: d.abscissa,
+                })
             }
             _ => None,
         },
@@ -108,12 +115,23 @@ pub fn run(args: &FullyArgs, format: Format) -> Result<(), CliError> {
 
 fn print_text(j: &DesignJson, design: &FullyActuatedDesign) {
     println!("Fully actuated PDP design (§3.1) for {}, tau = {} s, {} modal gains", j.plant, j.tau, j.gains);
-    println!("{:>4} {:>10} {:>12} {:>10} {:>12} {:>12} {:>9} {:>8} {:>12}", "mode", "mass", "stiffness", "damping", "kp", "kdp", "Lemma 1", "stable", "abscissa");
+    println!(
+        "{:>4} {:>10} {:>12} {:>10} {:>12} {:>12} {:>9} {:>8} {:>12}",
+        "mode", "mass", "stiffness", "damping", "kp", "kdp", "Lemma 1", "stable", "abscissa"
+    );
     for (i, m) in j.modes.iter().enumerate() {
         let lemma = m.lemma1_stable.map_or("n/a", |s| if s { "stable" } else { "unstable" });
         println!(
             "{:>4} {:>10.4} {:>12.4} {:>10.4} {:>12.4} {:>12.4} {:>9} {:>8} {:>12.6}",
-            i + 1, m.mass, m.stiffness, m.damping, m.kp, m.kdp, lemma, if m.stable { "yes" } else { "NO" }, m.abscissa
+            i + 1,
+            m.mass,
+            m.stiffness,
+            m.damping,
+            m.kp,
+            m.kdp,
+            lemma,
+            if m.stable { "yes" } else { "NO" },
+            m.abscissa
         );
     }
     print!("{}", matrix_text("modal matrix T (Eq. 3)", &design.modal.modal_matrix));
@@ -156,7 +174,9 @@ fn explain(loaded: &LoadedPlant, path: &std::path::Path, e: FullyActuatedError) 
         FullyActuatedError::NotFullyActuated { .. } => {
             CliError::input(format!("{file}: {}: {e}", if linear { "linear.input" } else { "model.kind" }))
         }
-        FullyActuatedError::Modal(ModalError::MassNotPositiveDefinite) => CliError::input(format!("{file}: linear.mass: {e}")),
+        FullyActuatedError::Modal(ModalError::MassNotPositiveDefinite) => {
+            CliError::input(format!("{file}: linear.mass: {e}"))
+        }
         FullyActuatedError::Modal(ModalError::NotProportionallyDamped { .. }) => {
             CliError::input(format!("{file}: linear.damping: {e}"))
         }

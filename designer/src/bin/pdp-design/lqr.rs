@@ -26,8 +26,10 @@ pub fn run(args: &LqrArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     let (q, r) = weights(&args.weights, n, m)?;
-    let (a, b) = first_order_plant(&loaded.linear).ok_or_else(|| CliError::input(format!("{}: singular mass matrix", args.plant.display())))?;
-    let care = lqr(&a, &b, &q, &r).map_err(|e| CliError::input(format!("{}: LQR (Eq. 57): {e}", args.plant.display())))?;
+    let (a, b) = first_order_plant(&loaded.linear)
+        .ok_or_else(|| CliError::input(format!("{}: singular mass matrix", args.plant.display())))?;
+    let care =
+        lqr(&a, &b, &q, &r).map_err(|e| CliError::input(format!("{}: LQR (Eq. 57): {e}", args.plant.display())))?;
     let dde = DelayedSecondOrder::lqr(&loaded.linear, &care.gain).to_dde().map_err(CliError::failed)?;
     let abscissa = rightmost(&dde, 0.0, &SpectrumOptions::default())?.abscissa();
     if let Some(out) = &args.out {

@@ -24,12 +24,18 @@ pub fn run(args: &RegionArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     if n * m != 2 {
-        return Err(CliError::input(format!("{}: Kdp has {} entries; the region is drawn for 2 (m n = 2)", args.plant.display(), n * m)));
+        return Err(CliError::input(format!(
+            "{}: Kdp has {} entries; the region is drawn for 2 (m n = 2)",
+            args.plant.display(),
+            n * m
+        )));
     }
     let (q, r) = weights(&args.weights, n, m)?;
-    let step1 = position_feedback(&loaded.linear, &q, &r).map_err(|e| CliError::input(format!("{}: step 1: {e}", args.plant.display())))?;
+    let step1 = position_feedback(&loaded.linear, &q, &r)
+        .map_err(|e| CliError::input(format!("{}: step 1: {e}", args.plant.display())))?;
     let s = sensitivities(&loaded.linear, &step1.eigenpairs);
-    let published = loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref()).and_then(|k| (k.len() == 2).then(|| (k[0], k[1])));
+    let published =
+        loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref()).and_then(|k| (k.len() == 2).then(|| (k[0], k[1])));
     let mark = args.mark.or(published);
     let extent = args.extent.unwrap_or_else(|| mark.map_or(30.0, |(a, b)| 2.5 * a.abs().max(b.abs())));
     let mut fig = Figure::new(
@@ -51,7 +57,12 @@ pub fn run(args: &RegionArgs, format: Format) -> Result<(), CliError> {
         fig.markers(&[p], "#D55E00", 5.0, Some(&format!("Kdp = [{}, {}]", p.0, p.1)));
     }
     write_file(&args.out, &fig.to_svg())?;
-    let json = Json { svg: args.out.display().to_string(), inequalities: s.iter().map(|x| x.coeffs.clone()).collect(), mark, mark_feasible: feasible };
+    let json = Json {
+        svg: args.out.display().to_string(),
+        inequalities: s.iter().map(|x| x.coeffs.clone()).collect(),
+        mark,
+        mark_feasible: feasible,
+    };
     match format {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {

@@ -34,7 +34,9 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
             "pdp: u = -P q(t) - D q(t - tau)",
             p.tau_s,
         ),
-        (None, Some(l)) => (DelayedSecondOrder::lqr(&loaded.linear, &matrix(&l.state_gain)), "lqr: u = -K [q; q']", 0.0),
+        (None, Some(l)) => {
+            (DelayedSecondOrder::lqr(&loaded.linear, &matrix(&l.state_gain)), "lqr: u = -K [q; q']", 0.0)
+        }
         (None, None) => return Err(CliError::input(format!("{}: file: no law", args.controller.display()))),
     };
     if let Method::Pade(order) = args.method {
@@ -56,7 +58,11 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {
             println!("{} under {} ({}, tau = {} s)", json.plant, json.controller, json.law, json.tau);
-            let verdict = if json.stable { "asymptotically stable".to_owned() } else { format!("NOT stable: {} roots with Re >= 0", json.unstable_roots) };
+            let verdict = if json.stable {
+                "asymptotically stable".to_owned()
+            } else {
+                format!("NOT stable: {} roots with Re >= 0", json.unstable_roots)
+            };
             println!("spectral abscissa {:.10} 1/s: {verdict}", json.abscissa);
             for r in &spectrum.roots {
                 println!("  {}", root_text(r));
@@ -83,7 +89,9 @@ fn pade(system: &DelayedSecondOrder, order: usize, window: f64, format: Format) 
     match format {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {
-            println!("APPROXIMATE: e^(-s tau) replaced by its [{order}/{order}] Padé approximant (it adds {order} spurious roots per delayed channel)");
+            println!(
+                "APPROXIMATE: e^(-s tau) replaced by its [{order}/{order}] Padé approximant (it adds {order} spurious roots per delayed channel)"
+            );
             println!("approximate spectral abscissa {:.10} 1/s", json.abscissa);
             for (re, im) in &json.roots {
                 println!("  {re:>14.8} {} {:.8}i", if *im < 0.0 { '-' } else { '+' }, im.abs());

@@ -25,7 +25,10 @@ pub fn run(args: &SimulateArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     if args.initial.0.len() != n {
-        return Err(CliError::input(format!("--initial: has {} values but the plant has {n} coordinates", args.initial.0.len())));
+        return Err(CliError::input(format!(
+            "--initial: has {} values but the plant has {n} coordinates",
+            args.initial.0.len()
+        )));
     }
     let mut runs = Vec::new();
     for path in &args.controller {
@@ -50,9 +53,15 @@ pub fn run(args: &SimulateArgs, format: Format) -> Result<(), CliError> {
     match format {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {
-            println!("{} from q = {:?}, {} s at {} Hz (nonlinear model, exact delay line):", loaded.file.name, args.initial.0, args.duration, args.rate);
+            println!(
+                "{} from q = {:?}, {} s at {} Hz (nonlinear model, exact delay line):",
+                loaded.file.name, args.initial.0, args.duration, args.rate
+            );
             for r in &json {
-                println!("  {:<40} final max|q| = {:.3e}, peak max|q| = {:.4}", r.controller, r.final_deviation, r.peak_deviation);
+                println!(
+                    "  {:<40} final max|q| = {:.3e}, peak max|q| = {:.4}",
+                    r.controller, r.final_deviation, r.peak_deviation
+                );
             }
             if let Some(out) = &args.out {
                 println!("  picture: {}", out.display());

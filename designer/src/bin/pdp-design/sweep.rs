@@ -35,10 +35,14 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     let kp = match &args.kp {
         Some(k) if k.0.len() == n * m => DMatrix::from_row_slice(m, n, &k.0),
-        Some(k) => return Err(CliError::input(format!("--kp: has {} values, the plant needs {} (m x n)", k.0.len(), n * m))),
+        Some(k) => {
+            return Err(CliError::input(format!("--kp: has {} values, the plant needs {} (m x n)", k.0.len(), n * m)));
+        }
         None => {
             let (q, r) = weights(&args.weights, n, m)?;
-            position_feedback(&loaded.linear, &q, &r).map_err(|e| CliError::input(format!("{}: step 1: {e}", args.plant.display())))?.kp
+            position_feedback(&loaded.linear, &q, &r)
+                .map_err(|e| CliError::input(format!("{}: step 1: {e}", args.plant.display())))?
+                .kp
         }
     };
     let points = args.points as usize;
@@ -46,12 +50,17 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
     let mut curves = Vec::new();
     for kdp in &args.kdp {
         if kdp.0.len() != n * m {
-            return Err(CliError::input(format!("--kdp: has {} values, the plant needs {} (m x n)", kdp.0.len(), n * m)));
+            return Err(CliError::input(format!(
+                "--kdp: has {} values, the plant needs {} (m x n)",
+                kdp.0.len(),
+                n * m
+            )));
         }
         let system = closed_loop(&loaded.linear, &kp, &DMatrix::from_row_slice(m, n, &kdp.0), 0.0);
         let sweep = tau_sweep(&system, &taus, &SweepOptions::default()).map_err(CliError::failed)?;
         let a: Vec<f64> = sweep.points.iter().map(|p| p.abscissa).collect();
-        let (i_min, _) = a.iter().enumerate().skip(1).fold((0, f64::INFINITY), |b, (i, v)| if *v < b.1 { (i, *v) } else { b });
+        let (i_min, _) =
+            a.iter().enumerate().skip(1).fold((0, f64::INFINITY), |b, (i, v)| if *v < b.1 { (i, *v) } else { b });
         let zero_crossings = a
             .windows(2)
             .enumerate()
@@ -59,7 +68,13 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
             .filter(|(_, w)| (w[0] < 0.0) != (w[1] < 0.0))
             .map(|(i, w)| taus[i] + (taus[i + 1] - taus[i]) * w[0] / (w[0] - w[1]))
             .collect();
-        curves.push(Curve { kdp: kdp.0.clone(), min_tau: taus[i_min], min_abscissa: a[i_min], abscissa: a, zero_crossings });
+        curves.push(Curve {
+            kdp: kdp.0.clone(),
+            min_tau: taus[i_min],
+            min_abscissa: a[i_min],
+            abscissa: a,
+            zero_crossings,
+        });
     }
     let json = Json { plant: loaded.file.name.clone(), kp: kp.iter().copied().collect(), tau: taus, curves };
     if let Some(out) = &args.out {
@@ -68,7 +83,8 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
     match format {
         Format::Json => print_json(&json),
         Format::Csv => {
-            let head: Vec<String> = json.curves.iter().map(|c| format!("abscissa_kdp={:?}", c.kdp).replace(',', ";")).collect();
+            let head: Vec<String> =
+                json.curves.iter().map(|c| format!("abscissa_kdp={:?}", c.kdp).replace(',', ";")).collect();
             println!("tau,{}", head.join(","));
             for (i, t) in json.tau.iter().enumerate() {
                 let row: Vec<String> = json.curves.iter().map(|c| format!("{:.12e}", c.abscissa[i])).collect();
@@ -77,7 +93,10 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
             Ok(())
         }
         Format::Text => {
-            println!("{}: rightmost real part for 0 <= tau <= {} s ({} points), Kp = {:?}", json.plant, args.tau_max, points, json.kp);
+            println!(
+                "{}: rightmost real part for 0 <= tau <= {} s ({} points), Kp = {:?}",
+                json.plant, args.tau_max, points, json.kp
+            );
             for c in &json.curves {
                 println!(
                     "  Kdp = {:?}: minimum {:.6} 1/s at tau = {:.4} s; crosses 0 at tau = {:?}",

@@ -83,18 +83,27 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
     let options = SpectrumOptions::default();
     let (kdp, source) = match (&args.kdp, loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref())) {
         (Some(k), _) => (k.0.clone(), "--kdp".to_owned()),
-        (None, Some(k)) => (k.clone(), format!("{} ({})", args.plant.display(), loaded.file.published.as_ref().map_or("", |p| &p.source))),
+        (None, Some(k)) => (
+            k.clone(),
+            format!("{} ({})", args.plant.display(), loaded.file.published.as_ref().map_or("", |p| &p.source)),
+        ),
         (None, None) => (vec![], String::new()),
     };
     let tau = match args.tau {
         TauArg::Value(t) => TauChoice::Given(t),
         TauArg::Auto => TauChoice::Best,
     };
-    let (kdp, source) = if kdp.is_empty() { (appendix_a_kdp(&loaded, &q, &r)?, "Appendix A (Eq. A.5, a = 1)".to_owned()) } else { (kdp, source) };
-    let mut d = design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+    let (kdp, source) = if kdp.is_empty() {
+        (appendix_a_kdp(&loaded, &q, &r)?, "Appendix A (Eq. A.5, a = 1)".to_owned())
+    } else {
+        (kdp, source)
+    };
+    let mut d =
+        design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
     if tau == TauChoice::Best {
         let snapped = snap(d.tau, args.tick_rate);
-        d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
+        d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options)
+            .map_err(|e| explain(&args.plant, e))?;
     }
     // Undamped: step 1 must leave simple eigenvalues on the imaginary axis;
     // damped (Remark 4): in the open left half plane.
@@ -132,10 +141,12 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
         optimize(&loaded.linear, &d.step1.kp, &d.sensitivity, &d.kdp, d.tau, args.tau_max, rate, &options)
     });
     if let Some(out) = &args.out {
-        let (kdp, tau, abscissa) = optimized.as_ref().map_or((&d.kdp, d.tau, d.abscissa), |o| (&o.kdp, o.tau, o.abscissa));
+        let (kdp, tau, abscissa) =
+            optimized.as_ref().map_or((&d.kdp, d.tau, d.abscissa), |o| (&o.kdp, o.tau, o.abscissa));
         write_file(out, &controller(&loaded, &d.step1.kp, kdp, tau, abscissa).to_toml_string())?;
     }
-    let json = to_json(&loaded, &d, source, interval, optimized.as_ref(), args.out.as_ref().map(|p| p.display().to_string()));
+    let json =
+        to_json(&loaded, &d, source, interval, optimized.as_ref(), args.out.as_ref().map(|p| p.display().to_string()));
     match format {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {
@@ -152,20 +163,36 @@ fn snap(tau: f64, rate_hz: f64) -> f64 {
 
 /// Appendix A's constructive Kdp: the least-norm solution of `c_j . Kdp = 1`.
 fn appendix_a_kdp(loaded: &LoadedPlant, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Vec<f64>, CliError> {
-    let step1 = designer::under::step1::position_feedback(&loaded.linear, q, r).map_err(|e| CliError::input(format!("{}: {e}", loaded.file.name)))?;
+    let step1 = designer::under::step1::position_feedback(&loaded.linear, q, r)
+        .map_err(|e| CliError::input(format!("{}: {e}", loaded.file.name)))?;
     let s = designer::under::sensitivity::sensitivities(&loaded.linear, &step1.eigenpairs);
     let width = s.first().map_or(0, |x| x.coeffs.len());
     let c = DMatrix::from_fn(s.len(), width, |i, j| s[i].coeffs[j]);
     let ones = nalgebra::DVector::from_element(s.len(), 1.0);
     let k = (&c * c.transpose()).try_inverse().map(|inv| c.transpose() * inv * ones);
-    k.map(|k| k.iter().copied().collect()).ok_or_else(|| CliError::input("the inequalities of Eq. (36) have no common solution ((A.1) or (A.2) fails; Remark 5)"))
+    k.map(|k| k.iter().copied().collect()).ok_or_else(|| {
+        CliError::input("the inequalities of Eq. (36) have no common solution ((A.1) or (A.2) fails; Remark 5)")
+    })
 }
 
 fn inequality(coeffs: &[f64]) -> String {
     coeffs
         .iter()
         .enumerate()
-        .map(|(i, c)| format!("{}{:.4} kdp{}", if i == 0 { "" } else if *c < 0.0 { " - " } else { " + " }, if i == 0 { *c } else { c.abs() }, i + 1))
+        .map(|(i, c)| {
+            format!(
+                "{}{:.4} kdp{}",
+                if i == 0 {
+                    ""
+                } else if *c < 0.0 {
+                    " - "
+                } else {
+                    " + "
+                },
+                if i == 0 { *c } else { c.abs() },
+                i + 1
+            )
+        })
         .collect()
 }
 
@@ -188,10 +215,24 @@ fn to_json(
             .step1
             .eigenpairs
             .iter()
-            .map(|e| EigenpairJson { omega: e.s.im, s: pair(&e.s), y: e.right.iter().map(pair).collect(), z: e.left.iter().map(pair).collect() })
+            .map(|e| EigenpairJson {
+                omega: e.s.im,
+                s: pair(&e.s),
+                y: e.right.iter().map(pair).collect(),
+                z: e.left.iter().map(pair).collect(),
+            })
             .collect(),
-        conditions: Conditions { on_imaginary_axis: d.step1.on_axis, simple: d.step1.simple, a1: d.step1.a1, a2: d.step1.a2 },
-        sensitivity: d.sensitivity.iter().map(|s| SensitivityJson { omega: s.s.im, coeffs: s.coeffs.clone(), value: s.value(&d.kdp) }).collect(),
+        conditions: Conditions {
+            on_imaginary_axis: d.step1.on_axis,
+            simple: d.step1.simple,
+            a1: d.step1.a1,
+            a2: d.step1.a2,
+        },
+        sensitivity: d
+            .sensitivity
+            .iter()
+            .map(|s| SensitivityJson { omega: s.s.im, coeffs: s.coeffs.clone(), value: s.value(&d.kdp) })
+            .collect(),
         kdp: rows(&d.kdp),
         kdp_source,
         kdp_feasible: d.violation.is_none(),
@@ -211,7 +252,12 @@ fn to_json(
         stable_interval: interval,
         tau: d.tau,
         abscissa: d.abscissa,
-        optimized: optimized.map(|o| OptimizedJson { kdp: rows(&o.kdp), tau: o.tau, abscissa: o.abscissa, evaluations: o.evaluations }),
+        optimized: optimized.map(|o| OptimizedJson {
+            kdp: rows(&o.kdp),
+            tau: o.tau,
+            abscissa: o.abscissa,
+            evaluations: o.evaluations,
+        }),
         controller_file,
     }
 }
@@ -226,7 +272,12 @@ fn print_text(j: &Json) {
         c.on_imaginary_axis, c.simple, c.a1, c.a2
     );
     for e in &j.eigenpairs {
-        println!("  s = {:.4}i: y = {:?}, z = {:?}", e.omega, e.y.iter().map(|v| v.0).collect::<Vec<_>>(), e.z.iter().map(|v| v.0).collect::<Vec<_>>());
+        println!(
+            "  s = {:.4}i: y = {:?}, z = {:?}",
+            e.omega,
+            e.y.iter().map(|v| v.0).collect::<Vec<_>>(),
+            e.z.iter().map(|v| v.0).collect::<Vec<_>>()
+        );
     }
     println!("step 2 (Eq. 36): every eigenvalue moves left as tau grows from 0 iff");
     for (i, s) in j.sensitivity.iter().enumerate() {
@@ -243,7 +294,11 @@ fn print_text(j: &Json) {
     if let Some(o) = &j.optimized {
         println!(
             "optimized (Kdp and tau together): Kdp = {:?}, tau = {:.6} s, abscissa {:.6} 1/s ({:.2} times the decay rate of the design above; {} spectra)",
-            o.kdp, o.tau, o.abscissa, o.abscissa / j.abscissa, o.evaluations
+            o.kdp,
+            o.tau,
+            o.abscissa,
+            o.abscissa / j.abscissa,
+            o.evaluations
         );
     }
     if let Some(f) = &j.controller_file {
@@ -266,9 +321,12 @@ fn controller(loaded: &LoadedPlant, kp: &DMatrix<f64>, kdp: &DMatrix<f64>, tau: 
 
 fn explain(path: &std::path::Path, e: UnderActuatedError) -> CliError {
     match e {
-        UnderActuatedError::Step1(Step1Error::Lqr(c @ (CareError::NotStabilizable { .. } | CareError::NotDetectable { .. }))) => {
-            CliError::input(format!("{}: the plant cannot be stabilized from its inputs (LQR, Eq. 57): {c}", path.display()))
-        }
+        UnderActuatedError::Step1(Step1Error::Lqr(
+            c @ (CareError::NotStabilizable { .. } | CareError::NotDetectable { .. }),
+        )) => CliError::input(format!(
+            "{}: the plant cannot be stabilized from its inputs (LQR, Eq. 57): {c}",
+            path.display()
+        )),
         UnderActuatedError::KdpShape { .. } => CliError::input(format!("--kdp: {e}")),
         UnderActuatedError::NoStableDelay { .. } => CliError::input(format!("--kdp: {e}")),
         UnderActuatedError::Step1(Step1Error::Weights(w)) => CliError::input(format!("--q/--r: {w}")),

@@ -73,7 +73,8 @@ impl Args {
     /// Checks every flag and the plant file.
     pub fn setup(&self) -> Result<Setup, Failure> {
         let file = PlantFile::load(&self.plant)?;
-        let plant = Plant::try_from_file(&file).map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?;
+        let plant =
+            Plant::try_from_file(&file).map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?;
         if self.rate == 0 || 1_000_000_000 % self.rate != 0 {
             return Err(Failure::input(format!("--rate {}: must divide 1e9 (1000, 2000, 500, ...)", self.rate)));
         }

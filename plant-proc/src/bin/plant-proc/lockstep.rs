@@ -29,7 +29,13 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, silence: Duration) -> Resul
 }
 
 /// Sleeps on the command topic until the command for tick `k` arrives.
-fn await_command(ports: &Ports, run: &mut Run, k: u64, m: usize, silence: Duration) -> Result<[f64; MAX_INPUTS], Failure> {
+fn await_command(
+    ports: &Ports,
+    run: &mut Run,
+    k: u64,
+    m: usize,
+    silence: Duration,
+) -> Result<[f64; MAX_INPUTS], Failure> {
     let since = Instant::now();
     let mut found = None;
     loop {

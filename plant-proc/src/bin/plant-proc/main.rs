@@ -69,8 +69,13 @@ fn run(args: &Args) -> Result<(), Failure> {
     let o = &summary.outcome;
     eprintln!(
         "plant-proc: {} of {} ticks in {wall_s:.2} s; final max|q| {:.3e}; {} deadline misses; loop latency p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-        o.ticks, setup.ticks, o.final_max_abs_q, o.deadline_misses,
-        summary.timing.loop_latency.p50_us, summary.timing.loop_latency.p99_us, summary.timing.loop_latency.max_us
+        o.ticks,
+        setup.ticks,
+        o.final_max_abs_q,
+        o.deadline_misses,
+        summary.timing.loop_latency.p50_us,
+        summary.timing.loop_latency.p99_us,
+        summary.timing.loop_latency.max_us
     );
     if os::termination_requested() {
         return Ok(()); // SIGINT/SIGTERM: a clean, if partial, run

@@ -24,7 +24,10 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Fai
         let report = os::try_realtime(80);
         match (&report.fifo, &report.locked) {
             (Ok(p), Ok(())) => eprintln!("plant-proc: --rt: SCHED_FIFO priority {p}, memory locked"),
-            _ => eprintln!("plant-proc: --rt: SCHED_FIFO {:?}, mlockall {:?} (refused parts run without)", report.fifo, report.locked),
+            _ => eprintln!(
+                "plant-proc: --rt: SCHED_FIFO {:?}, mlockall {:?} (refused parts run without)",
+                report.fifo, report.locked
+            ),
         }
     }
     let m = run.sim().plant().inputs();
