@@ -8,5 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
 
-step "cargo test (workspace)"
-cargo test --workspace --locked --no-fail-fast "$@"
+# Release, like the scripts: one build of the large dependencies (rerun)
+# serves the tests, the demo and the benchmarks.
+step "cargo test --release (workspace)"
+cargo test --workspace --release --locked --no-fail-fast "$@"

@@ -21,3 +21,8 @@ build_release() {
     step "cargo build --release $*"
     cargo build --release --locked "$@"
 }
+
+# The stack's binaries (plant-proc, noise-proc, controller-proc, recorder, pdp-domain).
+build_stack() {
+    build_release -p plant-proc -p noise-proc -p controller-proc -p recorder -p wire --features wire/bus
+}

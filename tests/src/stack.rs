@@ -3,38 +3,32 @@
 //! behind (no process, no iceoryx2 file).
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use crate::reference::{Scenario, root};
 
-/// The folder of this build's binaries, built once per test process (a
-/// nested `cargo build`, so the binaries are never stale).
+/// The folder of this build's binaries, built once per test process by a
+/// nested `cargo build` in the tests' own profile (so the binaries are never
+/// stale, and `cargo test --release` reuses the release build).
 pub fn bin_dir() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
+        // target/<profile>/deps/<test> -> target/<profile>.
+        let exe = std::env::current_exe().expect("test executable");
+        let dir = exe.ancestors().nth(2).expect("target/<profile>").to_path_buf();
+        let release = dir.file_name().is_some_and(|n| n == "release");
         let status = Command::new(env!("CARGO"))
             .args(["build", "--quiet", "--locked", "--bins"])
-            .args([
-                "-p",
-                "plant-proc",
-                "-p",
-                "noise-proc",
-                "-p",
-                "controller-proc",
-                "-p",
-                "wire",
-                "--features",
-                "wire/bus",
-            ])
+            .args(release.then_some("--release"))
+            .args(["-p", "plant-proc", "-p", "noise-proc", "-p", "controller-proc", "-p", "recorder"])
+            .args(["-p", "wire", "--features", "wire/bus"])
             .current_dir(root())
             .status()
             .expect("cargo build");
         assert!(status.success(), "building the stack's binaries failed");
-        // target/<profile>/deps/<test> -> target/debug (cargo build's profile).
-        let exe = std::env::current_exe().expect("test executable");
-        exe.ancestors().nth(3).expect("target dir").join("debug")
+        dir
     })
 }
 
@@ -86,42 +80,100 @@ impl Finished {
     }
 }
 
-/// Runs `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags, in a
-/// fresh domain, writing the summary and trace to a scratch folder; then
-/// checks that no process and no iceoryx2 file of the domain is left.
-pub fn run_stack(s: &Scenario, mode: &str, extra: &[&str]) -> Finished {
-    let _one = exclusive();
+/// A launcher started by [`launch`], not yet finished.
+#[derive(Debug)]
+pub struct Launched {
+    /// The launcher process.
+    pub child: Child,
+    /// The domain it runs in.
+    pub domain: String,
+    /// Its scratch folder (summary, trace, recordings).
+    pub dir: PathBuf,
+    _one: MutexGuard<'static, ()>,
+}
+
+/// Starts `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags, in a
+/// fresh domain, writing the summary and trace to a scratch folder
+/// ([`Launched::dir`]; `{dir}` in `extra` is replaced by it).
+pub fn launch(s: &Scenario, mode: &str, extra: &[&str]) -> Launched {
+    let one = exclusive();
     let domain = unique_domain(mode);
     let dir = std::env::temp_dir().join(format!("stack-{domain}"));
     std::fs::create_dir_all(&dir).expect("scratch folder");
-    let (summary, trace) = (dir.join("summary.json"), dir.join("trace.csv"));
     let initial = s.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(",");
-    let output = Command::new("bash")
+    let extra: Vec<String> = extra.iter().map(|a| a.replace("{dir}", &dir.display().to_string())).collect();
+    let child = Command::new("bash")
         .arg(root().join("scripts/run-stack.sh"))
         .args(["--plant", s.plant, "--controller", s.controller, "--mode", mode])
         .args(["--rate", &s.rate.to_string(), "--duration", &s.duration.to_string(), "--initial", &initial])
         .args(["--noise-power", &s.noise_power.to_string(), "--seed", &s.seed.to_string()])
         .args(["--domain", &domain])
         .arg("--summary")
-        .arg(&summary)
+        .arg(dir.join("summary.json"))
         .arg("--trace")
-        .arg(&trace)
-        .args(extra)
+        .arg(dir.join("trace.csv"))
+        .args(&extra)
         .env("PDP_BIN", bin_dir())
         .current_dir(root())
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .expect("run-stack.sh");
-    let finished = Finished {
-        summary: std::fs::read_to_string(&summary).ok().map(|t| serde_json::from_str(&t).expect("summary JSON")),
-        trace: std::fs::read_to_string(&trace).ok(),
-        output,
-        domain,
-    };
-    let _ = std::fs::remove_dir_all(&dir);
-    if let Err(left) = leftovers(&finished.domain) {
-        panic!("{left}\nlauncher said:\n{}", finished.stderr());
+    Launched { child, domain, dir, _one: one }
+}
+
+impl Launched {
+    /// Waits for the launcher, reads the summary and trace, removes the
+    /// scratch folder unless `keep`, and checks that no process and no
+    /// iceoryx2 file of the domain is left.
+    pub fn finish(self, keep: bool) -> Finished {
+        let output = self.child.wait_with_output().expect("run-stack.sh");
+        let read = |name: &str| std::fs::read_to_string(self.dir.join(name)).ok();
+        let finished = Finished {
+            summary: read("summary.json").map(|t| serde_json::from_str(&t).expect("summary JSON")),
+            trace: read("trace.csv"),
+            output,
+            domain: self.domain,
+        };
+        if !keep {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+        if let Err(left) = leftovers(&finished.domain) {
+            panic!("{left}\nlauncher said:\n{}", finished.stderr());
+        }
+        finished
     }
-    finished
+}
+
+/// Runs `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags (see
+/// [`launch`]), and checks that nothing is left behind.
+pub fn run_stack(s: &Scenario, mode: &str, extra: &[&str]) -> Finished {
+    launch(s, mode, extra).finish(false)
+}
+
+/// `scripts/run-stack.sh` with placeholder required flags and `extra`, for
+/// the flag checks that refuse a run before anything starts.
+pub fn launcher_refusing(extra: &[&str]) -> Output {
+    Command::new("bash")
+        .arg(root().join("scripts/run-stack.sh"))
+        .args([
+            "--plant",
+            "p",
+            "--controller",
+            "c",
+            "--mode",
+            "wall",
+            "--rate",
+            "1",
+            "--duration",
+            "1",
+            "--initial",
+            "0",
+        ])
+        .args(extra)
+        .env("PDP_BIN", bin_dir())
+        .output()
+        .expect("run-stack.sh")
 }
 
 /// Fails if a process or a file of `domain` is left.
