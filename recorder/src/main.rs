@@ -1,0 +1,203 @@
+//! `recorder`: subscribes to every stream of a run's domain and logs it to
+//! Rerun (a live viewer, an `.rrd` file, or a viewer it spawns). See `--help`.
+
+use std::net::{TcpStream, ToSocketAddrs};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use recorder::mechanism::Mechanism;
+use recorder::scene;
+use recorder::stream::Recorder;
+use rerun::RecordingStream;
+use rerun::blueprint::Blueprint;
+use wire::bus::args::BusArgs;
+use wire::bus::message::{Command, PlantEvent, StateSample};
+use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
+use wire::bus::{Bus, os};
+use wire::cli::{Failure, finish};
+use wire::{ControllerFile, PlantFile};
+
+/// The default address of a viewer's gRPC endpoint.
+const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// The recorder: every stream of a run to the Rerun viewer or an .rrd file.
+#[derive(Debug, Parser)]
+#[command(version)]
+#[command(group(clap::ArgGroup::new("sink").required(true).args(["connect", "save", "spawn"])))]
+struct Args {
+    /// Stream live to a running viewer (default URL: rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_URL)]
+    connect: Option<String>,
+    /// Write an .rrd file.
+    #[arg(long, value_name = "FILE.rrd")]
+    save: Option<PathBuf>,
+    /// Start a viewer (`rerun` on PATH) and stream to it.
+    #[arg(long)]
+    spawn: bool,
+    /// The recording id, shared by everything logged about this run.
+    #[arg(long, value_name = "ID")]
+    recording_id: Option<String>,
+    /// The plant file of the run (names, and the mechanism to draw).
+    #[arg(long, value_name = "FILE")]
+    plant: PathBuf,
+    /// The controller file of the run (shown with the run's metadata).
+    #[arg(long, value_name = "FILE")]
+    controller: Option<PathBuf>,
+    /// The tick rate, Hz (sets how often the mechanism is drawn).
+    #[arg(long, value_name = "HZ", default_value_t = 1000)]
+    rate: u32,
+    /// A line of run metadata (mode, noise, seed ...); repeatable.
+    #[arg(long, value_name = "TEXT")]
+    run_info: Vec<String>,
+    /// Milliseconds between two drains of the bus.
+    #[arg(long, value_name = "MS", default_value_t = 20)]
+    drain_every: u64,
+    #[command(flatten)]
+    bus: BusArgs,
+}
+
+fn main() -> ExitCode {
+    match wire::cli::parse::<Args>("recorder") {
+        Ok(args) => finish("recorder", run(&args)),
+        Err(code) => code,
+    }
+}
+
+fn run(args: &Args) -> Result<(), Failure> {
+    let start = Instant::now();
+    let plant = PlantFile::load(&args.plant)?;
+    let controller = args.controller.as_ref().map(|p| ControllerFile::load(p).map(|c| (p, c))).transpose()?;
+    if let Some((path, c)) = &controller {
+        c.check_fits(path, plant.dof(), plant.inputs())?;
+    }
+    if !(1..=1000).contains(&args.drain_every) || args.rate == 0 {
+        return Err(Failure::input("--drain-every must be 1..1000 ms and --rate positive"));
+    }
+    let domain = args.bus.domain()?;
+    let silence = args.bus.silence()?;
+    let recording_id = args.recording_id.clone().unwrap_or_else(|| format!("{}-{}", domain.name(), std::process::id()));
+    let mechanism = Mechanism::of(&plant);
+    let rec = open_stream(args, &recording_id, scene::blueprint(mechanism.is_some()))?;
+    scene::log_styling(&rec, &plant.coordinates(), plant.inputs()).map_err(Failure::failed)?;
+    let controller_ref = controller.as_ref().map(|(p, c)| (p.display().to_string(), c));
+    let doc = scene::run_document(
+        &args.plant.display().to_string(),
+        &plant,
+        controller_ref.as_ref().map(|(p, c)| (p.as_str(), *c)),
+        &args.run_info,
+    );
+    rec.log_static(scene::RUN, &rerun::TextDocument::from_markdown(doc)).map_err(Failure::failed)?;
+    let mut recorder = Recorder::new(rec, plant.dof(), plant.inputs(), args.rate, mechanism);
+
+    os::catch_termination();
+    let bus = Bus::join(&domain, "recorder").map_err(Failure::failed)?;
+    // The measurement last: the plant waits for it, and then the rest exists.
+    let events = bus.inlet(EVENTS, MAX_BUFFER).map_err(Failure::failed)?;
+    let commands = bus.inlet(COMMAND, MAX_BUFFER).map_err(Failure::failed)?;
+    let sensors = bus.inlet(SENSOR, MAX_BUFFER).map_err(Failure::failed)?;
+    let measurements = bus.inlet(MEASUREMENT, MAX_BUFFER).map_err(Failure::failed)?;
+    let mut last_data = Instant::now();
+    let mut result = Ok(());
+    // One drain of every inlet into the recording: whether the run ended,
+    // and how many samples came.
+    let drain = |r: &mut Recorder| -> Result<(bool, usize), Failure> {
+        let mut end = false;
+        let mut failure = None;
+        let mut got = 0;
+        let mut keep = |res: rerun::RecordingStreamResult<()>| {
+            if let Err(e) = res {
+                failure.get_or_insert(e);
+            }
+        };
+        events
+            .drain(|e: &PlantEvent| match r.event(e) {
+                Ok(ends) => end |= ends,
+                Err(e) => keep(Err(e)),
+            })
+            .map_err(Failure::failed)?;
+        // Sensor before measurement: see `Recorder::sensor`.
+        got += sensors.drain(|s: &StateSample| keep(r.sensor(s))).map_err(Failure::failed)?;
+        got += measurements.drain(|s: &StateSample| keep(r.measurement(s))).map_err(Failure::failed)?;
+        got += commands.drain(|c: &Command| keep(r.command(c))).map_err(Failure::failed)?;
+        keep(r.send());
+        if let Some(e) = failure {
+            eprintln!("recorder: rerun: {e} (logging continues)");
+        }
+        Ok((end, got))
+    };
+    loop {
+        std::thread::sleep(Duration::from_millis(args.drain_every));
+        match drain(&mut recorder) {
+            Ok((true, _)) => break,
+            Ok((false, got)) => {
+                if got > 0 {
+                    last_data = Instant::now();
+                }
+            }
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+        if os::termination_requested() {
+            break;
+        }
+        let limit = if recorder.counts().measurement.received == 0 { silence.startup } else { silence.running };
+        if last_data.elapsed() > limit {
+            eprintln!("recorder: no data for {:.1} s: stopping", limit.as_secs_f64());
+            break;
+        }
+    }
+    let counts = recorder.counts();
+    if let Err(e) = recorder.stream().flush_with_timeout(Duration::from_secs(10)) {
+        eprintln!("recorder: the last data may be missing: {e}");
+    }
+    let usage = os::usage();
+    eprintln!(
+        "recorder: recording {recording_id:?}: {} measurements ({} lost), {} sensor samples ({} lost), {} commands ({} lost), {} events; cpu {:.3} s over {:.2} s",
+        counts.measurement.received,
+        counts.measurement.lost,
+        counts.sensor.received,
+        counts.sensor.lost,
+        counts.command.received,
+        counts.command.lost,
+        counts.events,
+        usage.cpu_s,
+        start.elapsed().as_secs_f64()
+    );
+    result
+}
+
+/// The Rerun stream of the chosen sink. A viewer that is not listening gets
+/// a warning and a disabled stream, never a stalled recorder.
+fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<RecordingStream, Failure> {
+    let builder =
+        rerun::RecordingStreamBuilder::new(scene::APPLICATION_ID).recording_id(recording_id).with_blueprint(layout);
+    if let Some(path) = &args.save {
+        if path.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+            return Err(Failure::input(format!("--save {}: its folder does not exist", path.display())));
+        }
+        return builder.save(path).map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())));
+    }
+    if args.spawn {
+        return builder.spawn().map_err(|e| Failure::failed(format!("--spawn: {e} (is `rerun` on PATH?)")));
+    }
+    let url = args.connect.as_deref().unwrap_or(DEFAULT_URL);
+    if !listening(url) {
+        eprintln!(
+            "recorder: warning: no viewer is listening at {url}: nothing will be recorded (start `rerun` first, or use --save FILE.rrd)"
+        );
+        return Ok(RecordingStream::disabled());
+    }
+    builder.connect_grpc_opts(url).map_err(|e| Failure::input(format!("--connect {url}: {e}")))
+}
+
+/// Whether something accepts TCP connections at the host and port of `url`.
+fn listening(url: &str) -> bool {
+    let rest = url.split("://").nth(1).unwrap_or(url);
+    let host_port = rest.split('/').next().unwrap_or(rest);
+    let Ok(mut addrs) = host_port.to_socket_addrs() else { return false };
+    addrs.any(|a| TcpStream::connect_timeout(&a, Duration::from_millis(300)).is_ok())
+}

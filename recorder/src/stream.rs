@@ -1,0 +1,226 @@
+//! Bus samples turned into Rerun data: time series gathered into
+//! [`Columns`] and sent in one `send_columns` call per entity and drain,
+//! on the timelines `tick` and `sim_time`; the mechanism drawn at about
+//! 60 frames per simulated second; events as a text log.
+
+use std::time::Duration;
+
+use rerun::{
+    Boxes2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult, Scalars, TextLog, TextLogLevel, TimeColumn,
+};
+use wire::bus::message::{Command, EventKind, MAX_COORDINATES, PlantEvent, StateSample};
+
+use crate::batch::{Columns, Losses};
+use crate::mechanism::Mechanism;
+use crate::scene;
+
+/// The true state of recent ticks, to compute the injected noise.
+const TRUTH_RING: usize = 4096;
+
+/// What the recorder lost and logged, per stream.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Plant measurements.
+    pub measurement: Losses,
+    /// Sensor samples.
+    pub sensor: Losses,
+    /// Commands.
+    pub command: Losses,
+    /// Plant events received.
+    pub events: u64,
+    /// Deadline misses among them.
+    pub misses: u64,
+}
+
+/// One run's recording.
+pub struct Recorder {
+    rec: RecordingStream,
+    dof: usize,
+    inputs: usize,
+    mechanism: Option<Mechanism>,
+    draw_every: u64,
+    position: Columns,
+    velocity: Columns,
+    sensor_position: Columns,
+    sensor_velocity: Columns,
+    noise: Columns,
+    command: Columns,
+    latency: Columns,
+    truth: Vec<(u64, [f64; MAX_COORDINATES])>,
+    /// Sensor samples of this drain, whose noise is computed at [`Recorder::send`].
+    sensed: Vec<(u64, u64, [f64; MAX_COORDINATES])>,
+    counts: Counts,
+}
+
+impl Recorder {
+    /// Records into `rec` a plant of `dof` coordinates and `inputs` inputs
+    /// ticking at `rate_hz`, drawing `mechanism` if there is one.
+    pub fn new(rec: RecordingStream, dof: usize, inputs: usize, rate_hz: u32, mechanism: Option<Mechanism>) -> Self {
+        Self {
+            rec,
+            dof,
+            inputs,
+            mechanism,
+            draw_every: u64::from(rate_hz.div_ceil(60).max(1)),
+            position: Columns::new(dof),
+            velocity: Columns::new(dof),
+            sensor_position: Columns::new(dof),
+            sensor_velocity: Columns::new(dof),
+            noise: Columns::new(dof),
+            command: Columns::new(inputs),
+            latency: Columns::new(scene::LATENCY_SERIES.len()),
+            truth: vec![(u64::MAX, [0.0; MAX_COORDINATES]); TRUTH_RING],
+            sensed: Vec::new(),
+            counts: Counts::default(),
+        }
+    }
+
+    /// The stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// What was received and lost so far.
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+
+    /// A plant measurement.
+    pub fn measurement(&mut self, s: &StateSample) -> RecordingStreamResult<()> {
+        if s.dof as usize != self.dof || !self.counts.measurement.saw(s.seq) {
+            return Ok(());
+        }
+        self.position.push(s.seq, s.sim_time_ns, s.positions());
+        self.velocity.push(s.seq, s.sim_time_ns, s.velocities());
+        self.truth[(s.seq % TRUTH_RING as u64) as usize] = (s.seq, s.q);
+        if s.seq == 0 {
+            self.note(s.seq, s.sim_time_ns, TextLogLevel::INFO, "run start: the plant published tick 0".to_owned())?;
+        }
+        match self.mechanism {
+            Some(m) if s.seq.is_multiple_of(self.draw_every) || s.is_end_of_run() => self.draw(m, s),
+            _ => Ok(()),
+        }
+    }
+
+    /// A sensor sample. Its noise (sensor minus true) is computed at
+    /// [`Recorder::send`]: drain the sensor before the measurement, so the
+    /// measurement of every sensor sample drained has arrived by then (it
+    /// is published first).
+    pub fn sensor(&mut self, s: &StateSample) -> RecordingStreamResult<()> {
+        if s.dof as usize != self.dof || !self.counts.sensor.saw(s.seq) {
+            return Ok(());
+        }
+        self.sensor_position.push(s.seq, s.sim_time_ns, s.positions());
+        self.sensor_velocity.push(s.seq, s.sim_time_ns, s.velocities());
+        self.sensed.push((s.seq, s.sim_time_ns, s.q));
+        Ok(())
+    }
+
+    /// The injected noise of the sensor samples of this drain.
+    fn noise_of_sensed(&mut self) {
+        for (seq, t, sensed) in self.sensed.drain(..) {
+            let (truth_seq, q) = self.truth[(seq % TRUTH_RING as u64) as usize];
+            if truth_seq == seq {
+                let mut noise = [0.0; MAX_COORDINATES];
+                for i in 0..self.dof {
+                    noise[i] = sensed[i] - q[i];
+                }
+                self.noise.push(seq, t, &noise[..self.dof]);
+            }
+        }
+    }
+
+    /// A command, with its hop latencies.
+    pub fn command(&mut self, c: &Command) -> RecordingStreamResult<()> {
+        if c.inputs as usize != self.inputs || !self.counts.command.saw(c.seq) {
+            return Ok(());
+        }
+        self.command.push(c.seq, c.sim_time_ns, c.input());
+        let st = c.stamps;
+        let us = |a: u64, b: u64| a.saturating_sub(b) as f64 / 1000.0;
+        let hops = [
+            us(st.noise_publish_ns, st.plant_publish_ns),
+            us(st.command_publish_ns, st.noise_publish_ns),
+            us(st.command_publish_ns, st.plant_publish_ns),
+        ];
+        self.latency.push(c.seq, c.sim_time_ns, &hops);
+        Ok(())
+    }
+
+    /// A plant event; returns whether it ends the run.
+    pub fn event(&mut self, e: &PlantEvent) -> RecordingStreamResult<bool> {
+        self.counts.events += 1;
+        match e.kind() {
+            Some(EventKind::DeadlineMiss) => {
+                self.counts.misses += 1;
+                self.note(
+                    e.seq,
+                    e.sim_time_ns,
+                    TextLogLevel::WARN,
+                    format!("deadline miss: no command for tick {} by the next tick", e.seq),
+                )?;
+                self.rec.log(scene::MISSES, &Scalars::single(self.counts.misses as f64))?;
+                Ok(false)
+            }
+            Some(EventKind::EndOfRun) => {
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::INFO, format!("run end after {} ticks", e.seq))?;
+                Ok(true)
+            }
+            None => {
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::WARN, format!("unknown plant event kind {}", e.kind))?;
+                Ok(false)
+            }
+        }
+    }
+
+    /// A line in the events log at tick `seq`.
+    pub fn note(&self, seq: u64, sim_time_ns: u64, level: &str, text: String) -> RecordingStreamResult<()> {
+        self.at(seq, sim_time_ns);
+        self.rec.log(scene::EVENTS, &TextLog::new(text).with_level(level))
+    }
+
+    fn at(&self, seq: u64, sim_time_ns: u64) {
+        self.rec.set_time_sequence("tick", seq as i64);
+        self.rec.set_time("sim_time", Duration::from_nanos(sim_time_ns));
+    }
+
+    fn draw(&self, m: Mechanism, s: &StateSample) -> RecordingStreamResult<()> {
+        let q = s.positions();
+        let d = m.draw(q[0], q.get(1).copied().unwrap_or(0.0));
+        self.at(s.seq, s.sim_time_ns);
+        self.rec.log(scene::LINKS, &LineStrips2D::new([d.links]).with_radii([0.006]).with_colors([[40, 40, 40]]))?;
+        self.rec.log(scene::JOINTS, &Points2D::new(d.links).with_radii([0.012]).with_colors([[200, 30, 30]]))?;
+        if let Some((centre, size)) = d.cart {
+            self.rec
+                .log(scene::CART, &Boxes2D::from_centers_and_sizes([centre], [size]).with_colors([[80, 80, 200]]))?;
+        }
+        Ok(())
+    }
+
+    /// Sends every column gathered since the last call, one call per entity.
+    pub fn send(&mut self) -> RecordingStreamResult<()> {
+        self.noise_of_sensed();
+        let rec = &self.rec;
+        for (path, cols) in [
+            (scene::POSITION, &mut self.position),
+            (scene::VELOCITY, &mut self.velocity),
+            (scene::SENSOR_POSITION, &mut self.sensor_position),
+            (scene::SENSOR_VELOCITY, &mut self.sensor_velocity),
+            (scene::NOISE, &mut self.noise),
+            (scene::COMMAND, &mut self.command),
+            (scene::LATENCY, &mut self.latency),
+        ] {
+            if cols.is_empty() {
+                continue;
+            }
+            let times = [
+                TimeColumn::new_sequence("tick", cols.ticks.iter().copied()),
+                TimeColumn::new_duration_nanos("sim_time", cols.times_ns.iter().copied()),
+            ];
+            let rows = std::iter::repeat_n(cols.width(), cols.len());
+            rec.send_columns(path, times, Scalars::new(cols.values.iter().copied()).columns(rows)?)?;
+            cols.clear();
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,175 @@
+//! The recorder in a real process set: a lockstep run saved to an .rrd file
+//! and read back with Rerun's decoder, and a recorder killed mid-run.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{Scalars, TextLog, TimelineName};
+use stack_tests::reference::{self, Scenario};
+use stack_tests::stack::{launch, processes_in};
+
+fn dip(duration: f64) -> Scenario {
+    Scenario {
+        plant: "plants/dip-cart.toml",
+        controller: "controllers/dip-cart-pdp-paper.toml",
+        rate: 1000,
+        duration,
+        initial: vec![0.05, 0.05],
+        noise_power: 1e-9,
+        seed: 3,
+    }
+}
+
+/// Everything an .rrd file holds, by entity.
+struct Decoded {
+    recordings: BTreeSet<String>,
+    chunks: Vec<Chunk>,
+}
+
+fn decode(path: &Path) -> Decoded {
+    let file = std::fs::File::open(path).expect("rrd file");
+    let mut recordings = BTreeSet::new();
+    let mut chunks = Vec::new();
+    for msg in DecoderApp::decode_eager(std::io::BufReader::new(file)).expect("an rrd file") {
+        match msg.expect("a message") {
+            LogMsg::SetStoreInfo(info) if info.info.store_id.is_recording() => {
+                recordings.insert(info.info.store_id.recording_id().to_string());
+            }
+            LogMsg::ArrowMsg(store, arrow) if store.is_recording() => {
+                recordings.insert(store.recording_id().to_string());
+                chunks.push(Chunk::from_arrow_msg(&arrow).expect("a chunk"));
+            }
+            _ => {}
+        }
+    }
+    Decoded { recordings, chunks }
+}
+
+impl Decoded {
+    fn of(&self, entity: &str) -> impl Iterator<Item = &Chunk> {
+        let path = rerun::EntityPath::from(entity);
+        self.chunks.iter().filter(move |c| c.entity_path() == &path)
+    }
+
+    /// (tick, values) of every row of a scalar entity.
+    fn scalars(&self, entity: &str) -> Vec<(i64, Vec<f64>)> {
+        let component = Scalars::descriptor_scalars().component;
+        let mut rows = Vec::new();
+        for chunk in self.of(entity) {
+            let ticks = chunk.iter_component_indices(TimelineName::from("tick"), component);
+            for ((tick, _), values) in ticks.zip(chunk.iter_slices::<f64>(component)) {
+                rows.push((tick.as_i64(), values.to_vec()));
+            }
+        }
+        rows.sort_by_key(|r| r.0);
+        rows
+    }
+
+    fn texts(&self, entity: &str) -> Vec<String> {
+        let component = TextLog::descriptor_text().component;
+        self.of(entity)
+            .flat_map(|c| c.iter_slices::<String>(component).flatten().map(|s| s.to_string()).collect::<Vec<_>>())
+            .collect()
+    }
+}
+
+#[test]
+fn a_lockstep_recording_holds_every_tick_of_the_reference_loop() {
+    let s = dip(3.0);
+    let run = launch(&s, "lockstep", &["--record", "save:{dir}/run.rrd"]);
+    let rrd = run.dir.join("run.rrd");
+    let keep = run.dir.clone();
+    let done = run.finish(true);
+    assert!(done.output.status.success(), "{}", done.stderr());
+    let decoded = decode(&rrd);
+    let _ = std::fs::remove_dir_all(&keep);
+
+    assert_eq!(decoded.recordings.len(), 1, "one recording id for all data: {:?}", decoded.recordings);
+    assert_eq!(decoded.recordings.iter().next(), Some(&done.domain));
+
+    // Every tick of the true positions, equal to the in-process loop's.
+    let (trace, _) = reference::run(&s);
+    let expected: Vec<Vec<f64>> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(1).take(2).map(|v| v.parse().expect("float")).collect())
+        .collect();
+    let recorded = decoded.scalars("plant/position");
+    let ticks = expected.len();
+    assert_eq!(recorded.len(), ticks + 1, "ticks 0..=N (the last is the final state)");
+    for (k, (tick, values)) in recorded.iter().take(ticks).enumerate() {
+        assert_eq!((*tick, values), (k as i64, &expected[k]), "tick {k}");
+    }
+    // The sensor, the noise, the commands and the latencies are there too.
+    assert_eq!(decoded.scalars("sensor/position").len(), ticks + 1, "sensor rows");
+    assert_eq!(decoded.scalars("sensor/noise").len(), ticks + 1, "noise rows");
+    assert_eq!(decoded.scalars("controller/command").len(), ticks, "command rows");
+    assert!(decoded.scalars("timing/latency_us").iter().all(|(_, v)| v.len() == 3 && v[2] > 0.0));
+
+    // The mechanism, drawn every 17 ticks at 1 kHz (60 Hz), and the events.
+    let frames: usize = decoded.of("mechanism/links").map(Chunk::num_rows).sum();
+    assert_eq!(frames, ticks.div_ceil(17) + 1, "mechanism frames");
+    assert!(decoded.of("mechanism/cart").count() > 0);
+    let events = decoded.texts("events");
+    assert!(events.iter().any(|e| e.starts_with("run start")), "{events:?}");
+    assert!(events.iter().any(|e| e == "run end after 3000 ticks"), "{events:?}");
+    assert!(decoded.of("run").count() > 0, "run metadata");
+
+    if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output() {
+        eprintln!("rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
+fn killing_the_recorder_leaves_the_loop_unaffected() {
+    let s = dip(30.0);
+    let run = launch(&s, "lockstep", &["--record", "save:{dir}/run.rrd"]);
+    let start = Instant::now();
+    let recorder = loop {
+        let found = processes_in(&run.domain)
+            .into_iter()
+            .find(|c| c.split(' ').next().is_some_and(|p| p.ends_with("/recorder")));
+        if found.is_some() {
+            break found;
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "no recorder started");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(recorder.is_some());
+    std::thread::sleep(Duration::from_millis(1000));
+    // The recorder's own command line (plant-proc's mentions the recorder too).
+    let pattern = format!("^[^ ]*/recorder .*--domain {}", run.domain);
+    let killed = Command::new("pkill").args(["-KILL", "-f", &pattern]).status().expect("pkill");
+    assert!(killed.success(), "the recorder was not running");
+    let done = run.finish(false);
+    assert!(done.output.status.success(), "{}", done.stderr());
+    assert!(done.stderr().contains("the recorder ended with status"), "{}", done.stderr());
+    let (trace, outcome) = reference::run(&s);
+    assert_eq!(done.trace.as_deref(), Some(trace.as_str()), "the loop changed when the recorder died");
+    assert_eq!(done.outcome(), &serde_json::to_value(&outcome).expect("JSON"));
+}
+
+#[test]
+fn bad_recorder_input_is_one_line_and_status_2() {
+    let recorder = stack_tests::stack::bin_dir().join("recorder");
+    let plant = reference::root().join("plants/dip-cart.toml");
+    let cases: [(&[&str], &str); 4] = [
+        (&[], "--connect"),
+        (&["--save", "/nonexistent/dir/run.rrd"], "--save /nonexistent/dir/run.rrd: its folder does not exist"),
+        (&["--save", "x.rrd", "--domain", "a/b"], "--domain"),
+        (&["--save", "x.rrd", "--spawn"], "cannot be used with"),
+    ];
+    for (flags, expected) in cases {
+        let out = Command::new(&recorder).arg("--plant").arg(&plant).args(flags).output().expect("recorder");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.lines().count() == 1 && stderr.contains(expected), "{flags:?}: {stderr}");
+    }
+    let out = stack_tests::stack::launcher_refusing(&["--record", "bogus"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).starts_with("run-stack: --record bogus"));
+}
