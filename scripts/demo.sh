@@ -18,7 +18,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-build_release -p designer -p plant-proc -p noise-proc -p controller-proc -p wire --features wire/bus
+build_release -p designer
+build_stack
 PDP="$BIN/pdp-design"
 mkdir -p out controllers
 
@@ -77,15 +78,25 @@ fi
 # angular velocity, which only LQR reads).
 noise=(--noise-power 1e-9 --velocity-noise-power 1e-9 --seed 1)
 stack=(--plant plants/dip-cart.toml --mode wall --rate 1000 --duration 10 --initial 0.05,0.05)
+# Recording: live to a viewer listening on 127.0.0.1:9876 (start one with
+# `rerun`), else to out/*.rrd. PDP_RECORD=none turns it off.
+viewer_listening() { (exec 3<>/dev/tcp/127.0.0.1/9876) 2>/dev/null; }
+record() { # FILE.rrd
+    if [ "${PDP_RECORD:-auto}" = none ]; then echo none
+    elif viewer_listening; then echo connect
+    else echo "save:$1"; fi
+}
+rm -f out/stack-*.rrd
 step "the stack, wall clock at 1 kHz, 10 s, sensor noise: the paper's PDP design"
 PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-pdp-paper.toml \
-    --label "PDP (paper)" --summary out/stack-pdp.json
+    --label "PDP (paper)" --summary out/stack-pdp.json --record "$(record out/stack-pdp.rrd)"
 step "the stack: the LQR baseline, velocities from the (noisy) sensor"
 PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
-    --label "LQR" --summary out/stack-lqr.json
+    --label "LQR" --summary out/stack-lqr.json --record "$(record out/stack-lqr.rrd)"
 step "the stack: LQR without a velocity sensor (backward difference of the noisy angles)"
 PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
-    --velocity difference --label "LQR (difference)" --summary out/stack-lqr-difference.json
+    --velocity difference --label "LQR (difference)" --summary out/stack-lqr-difference.json \
+    --record "$(record out/stack-lqr-difference.rrd)"
 step "run summaries side by side (steady state: the last 5 s)"
 if command -v python3 >/dev/null 2>&1; then
     python3 scripts/lib/compare-summaries.py out/stack-pdp.json out/stack-lqr.json out/stack-lqr-difference.json
@@ -94,4 +105,8 @@ else
 fi
 
 step "done: pictures and run summaries in out/, controller files in controllers/"
+if ls out/stack-*.rrd >/dev/null 2>&1 && [ "${PDP_RECORD:-auto}" != none ]; then
+    echo "recordings: rerun out/stack-pdp.rrd out/stack-lqr.rrd out/stack-lqr-difference.rrd" \
+        "(a viewer of Rerun 0.36: pip install rerun-sdk==0.36.3)" >&2
+fi
 ls out

@@ -1,27 +1,29 @@
 #!/usr/bin/env bash
-# Runs one process set: controller-proc, noise-proc and plant-proc in one bus
-# domain, and stops every one of them (by PID) when the run ends, when one of
-# them fails, or on Ctrl-C. Afterwards the domain's iceoryx2 files are removed
-# and checked gone. Exit status: 0 if every process succeeded; otherwise the
-# first failing process's status (2 for bad input).
+# Runs one process set: controller-proc, noise-proc and plant-proc (and the
+# recorder, with --record) in one bus domain, and stops every one of them (by
+# PID) when the run ends, when one of them fails, or on Ctrl-C. Afterwards the
+# domain's iceoryx2 files are removed and checked gone. Exit status: 0 if
+# every process succeeded; otherwise the first failing process's status (2
+# for bad input). A recorder that dies mid-run only costs the recording.
 #
 #   scripts/run-stack.sh --plant FILE --controller FILE --mode wall|lockstep \
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
 #       [--velocity-noise-power P] [--noise-sample-time S] [--seed N] \
 #       [--domain D] [--summary FILE] [--trace FILE] [--velocity sensor|difference] \
-#       [--saturation U] [--label TEXT] [--rt]
+#       [--saturation U] [--label TEXT] [--rt] \
+#       [--record save:FILE.rrd|connect[:URL]|spawn|none]
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
-# build, made on first use.
+# build, brought up to date first.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= trace=
-velocity=sensor saturation= label= rt=
+velocity=sensor saturation= label= rt= record=none
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -42,6 +44,7 @@ while [ $# -gt 0 ]; do
         --saturation) saturation=$2; shift 2;;
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
+        --record) record=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
@@ -52,13 +55,20 @@ done
 case "$domain" in
     *[!A-Za-z0-9-]*|-*|"") die "--domain \"$domain\": use letters, digits and '-' (no '/', '.', '_')";;
 esac
+rec_args=()
+case "$record" in
+    none) ;;
+    save:?*) rec_args=(--save "${record#save:}");;
+    connect) rec_args=(--connect);;
+    connect:?*) rec_args=(--connect "${record#connect:}");;
+    spawn) rec_args=(--spawn);;
+    *) die "--record $record: use save:FILE.rrd, connect, connect:URL, spawn or none";;
+esac
 [ -z "$sample_time" ] && sample_time=$(awk -v r="$rate" 'BEGIN { if (r > 0) printf "%.9g", 1 / r; else print 0.001 }')
 
 if [ -z "${PDP_BIN:-}" ]; then
-    source scripts/lib/env.sh
-    for b in plant-proc noise-proc controller-proc pdp-domain; do
-        [ -x "$BIN/$b" ] || { build_release -p plant-proc -p noise-proc -p controller-proc -p wire --features wire/bus; break; }
-    done
+    source "$root/scripts/lib/env.sh"
+    (cd "$root" && build_stack) # a no-op when nothing changed
     PDP_BIN=$BIN
 fi
 
@@ -82,14 +92,23 @@ start() { # name, command...
 }
 
 common=(--domain "$domain")
+wait_rec=
+if [ ${#rec_args[@]} -gt 0 ]; then
+    start recorder "$PDP_BIN/recorder" "${rec_args[@]}" --plant "$plant" --controller "$controller" --rate "$rate" \
+        --recording-id "$domain" --run-info "mode $mode, $rate Hz, $duration s from q = ($initial)" \
+        --run-info "sensor noise: position power $noise, velocity power $vnoise, sample time $sample_time s, seed $seed" \
+        "${common[@]}"
+    wait_rec=--wait-for-recorder
+fi
 start controller "$PDP_BIN/controller-proc" --controller "$controller" --plant "$plant" --rate "$rate" \
     --velocity "$velocity" ${saturation:+--saturation "$saturation"} "${common[@]}"
 start noise "$PDP_BIN/noise-proc" --position-noise-power "$noise" --velocity-noise-power "$vnoise" \
     --sample-time "$sample_time" --seed "$seed" "${common[@]}"
 start plant "$PDP_BIN/plant-proc" --plant "$plant" --rate "$rate" --duration "$duration" --mode "$mode" \
     --initial="$initial" ${summary:+--summary "$summary"} ${trace:+--trace "$trace"} \
-    ${label:+--label "$label"} $rt "${common[@]}"
-echo "run-stack: domain $domain: controller ${pid_of[controller]}, noise ${pid_of[noise]}, plant ${pid_of[plant]}" >&2
+    ${label:+--label "$label"} $rt $wait_rec "${common[@]}"
+pids=; for n in "${names[@]}"; do pids+="${pids:+, }$n ${pid_of[$n]}"; done
+echo "run-stack: domain $domain: $pids" >&2
 
 # Reap in the order they end; the first failure stops the rest. (bash's
 # `wait -n PID...` loses jobs that ended meanwhile, so check every 0.1 s.)
@@ -104,7 +123,9 @@ while [ ${#done_[@]} -lt ${#names[@]} ]; do
         rc=$?
         set -e
         done_[$n]=$rc
-        if [ "$rc" -ne 0 ] && [ "$status" -eq 0 ]; then
+        if [ "$n" = recorder ] && [ "$rc" -ne 0 ] && [ "$rc" -ne 2 ]; then
+            echo "run-stack: the recorder ended with status $rc: the run goes on unrecorded" >&2
+        elif [ "$rc" -ne 0 ] && [ "$status" -eq 0 ]; then
             status=$rc
             [ "$interrupted" = 1 ] || echo "run-stack: $n failed (status $rc): stopping the set" >&2
             stop_all

@@ -4,7 +4,7 @@
 use std::process::Command;
 
 use stack_tests::reference::{Scenario, root};
-use stack_tests::stack::{bin_dir, run_stack};
+use stack_tests::stack::{bin_dir, launcher_refusing, run_stack};
 
 fn dip(controller: &'static str, rate: u32) -> Scenario {
     Scenario {
@@ -77,26 +77,7 @@ fn unsafe_domain_names_are_refused_by_every_program() {
             assert_eq!(stderr.lines().count(), 1, "{stderr}");
             assert!(stderr.starts_with(&format!("{program}: --domain")), "{stderr}");
         }
-        let out = Command::new("bash")
-            .arg(root().join("scripts/run-stack.sh"))
-            .args([
-                "--plant",
-                "p",
-                "--controller",
-                "c",
-                "--mode",
-                "wall",
-                "--rate",
-                "1",
-                "--duration",
-                "1",
-                "--initial",
-                "0",
-            ])
-            .args(["--domain", domain])
-            .env("PDP_BIN", bin_dir())
-            .output()
-            .expect("run-stack.sh");
+        let out = launcher_refusing(&["--domain", domain]);
         assert_eq!(out.status.code(), Some(2), "run-stack.sh --domain {domain:?}");
         assert!(String::from_utf8_lossy(&out.stderr).starts_with("run-stack: --domain"));
     }

@@ -33,7 +33,11 @@ pub fn await_stack(bus: &Bus, expected: Expected, timeout: Duration) -> Result<(
             missing.push("controller-proc".to_owned());
         }
         if listeners < want {
-            missing.push(format!("{} of {want} measurement subscribers", want - listeners));
+            missing.push(if expected.extra_measurement_subscribers > 0 && noise > 0 {
+                "the recorder".to_owned()
+            } else {
+                format!("{} of {want} measurement subscribers", want - listeners)
+            });
         }
         if missing.is_empty() {
             return Ok(());

@@ -56,6 +56,9 @@ pub struct Args {
     /// Try SCHED_FIFO and mlockall (wall mode), and say if refused.
     #[arg(long)]
     pub rt: bool,
+    /// Wait for a recorder to subscribe before tick 0.
+    #[arg(long)]
+    pub wait_for_recorder: bool,
     #[command(flatten)]
     pub bus: BusArgs,
 }

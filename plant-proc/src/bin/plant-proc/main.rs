@@ -32,7 +32,12 @@ fn run(args: &Args) -> Result<(), Failure> {
     let silence = args.bus.silence()?;
     os::catch_termination();
     let ports = Ports::open(&domain).map_err(Failure::failed)?;
-    await_stack(&ports.bus, Expected { extra_measurement_subscribers: 0 }, silence.startup).map_err(Failure::failed)?;
+    await_stack(
+        &ports.bus,
+        Expected { extra_measurement_subscribers: usize::from(args.wait_for_recorder) },
+        silence.startup,
+    )
+    .map_err(Failure::failed)?;
     eprintln!(
         "plant-proc: stack connected in domain {:?}: {} ticks at {} Hz, {:?} mode",
         domain.name(),
