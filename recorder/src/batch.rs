@@ -51,13 +51,14 @@ impl Columns {
 }
 
 /// Counts the samples of a stream that never reached the recorder, from the
-/// jumps in their tick numbers.
+/// jumps in their tick numbers: overwritten in its buffer, or never
+/// published (a tick the loop itself lost).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Losses {
     last: Option<u64>,
     /// Samples received.
     pub received: u64,
-    /// Samples skipped over (lost in an overwritten buffer).
+    /// Ticks skipped over.
     pub lost: u64,
 }
 

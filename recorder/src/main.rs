@@ -156,7 +156,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     }
     let usage = os::usage();
     eprintln!(
-        "recorder: recording {recording_id:?}: {} measurements ({} lost), {} sensor samples ({} lost), {} commands ({} lost), {} events; cpu {:.3} s over {:.2} s",
+        "recorder: recording {recording_id:?}: {} measurements ({} missing), {} sensor samples ({} missing), {} commands ({} missing), {} events; cpu {:.3} s over {:.2} s",
         counts.measurement.received,
         counts.measurement.lost,
         counts.sensor.received,
@@ -173,8 +173,17 @@ fn run(args: &Args) -> Result<(), Failure> {
 /// The Rerun stream of the chosen sink. A viewer that is not listening gets
 /// a warning and a disabled stream, never a stalled recorder.
 fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<RecordingStream, Failure> {
-    let builder =
-        rerun::RecordingStreamBuilder::new(scene::APPLICATION_ID).recording_id(recording_id).with_blueprint(layout);
+    let name = match &args.controller {
+        Some(c) => format!("{} on {}", stem(c), stem(&args.plant)),
+        None => stem(&args.plant),
+    };
+    let builder = rerun::RecordingStreamBuilder::new(scene::APPLICATION_ID)
+        .recording_id(recording_id)
+        .recording_name(name)
+        // recording_id() turns the recording's properties (name, start) off;
+        // the recorder is the one process of the run that sends them.
+        .send_properties(true)
+        .with_blueprint(layout);
     if let Some(path) = &args.save {
         if path.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             return Err(Failure::input(format!("--save {}: its folder does not exist", path.display())));
@@ -192,6 +201,11 @@ fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<Rec
         return Ok(RecordingStream::disabled());
     }
     builder.connect_grpc_opts(url).map_err(|e| Failure::input(format!("--connect {url}: {e}")))
+}
+
+/// A file's name without folder and extension.
+fn stem(path: &std::path::Path) -> String {
+    path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
 }
 
 /// Whether something accepts TCP connections at the host and port of `url`.

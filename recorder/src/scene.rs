@@ -25,7 +25,7 @@ pub const COMMAND: &str = "controller/command";
 /// Hop latencies of each command, us.
 pub const LATENCY: &str = "timing/latency_us";
 /// Deadline misses so far.
-pub const MISSES: &str = "timing/deadline_misses";
+pub const MISSES: &str = "misses/deadline_misses";
 /// Plant events and the recorder's own notes, as a text log.
 pub const EVENTS: &str = "events";
 /// The run's metadata (static).
@@ -79,11 +79,14 @@ pub fn run_document(
     controller: Option<(&str, &ControllerFile)>,
     notes: &[String],
 ) -> String {
+    let inputs = match plant.inputs() {
+        1 => "1 input".to_owned(),
+        m => format!("{m} inputs"),
+    };
     let mut md = format!(
-        "# Run\n\n**Plant** `{plant_path}`: {} coordinates ({}), {} inputs.\n\n",
+        "# Run\n\n**Plant** `{plant_path}`: {} coordinates ({}), {inputs}.\n\n",
         plant.dof(),
-        plant.coordinates().join(", "),
-        plant.inputs()
+        plant.coordinates().join(", ")
     );
     if let Some((path, c)) = controller {
         md.push_str(&format!("**Controller** `{path}`"));
@@ -124,8 +127,10 @@ pub fn blueprint(has_mechanism: bool) -> Blueprint {
             .into(),
         TimeSeriesView::new("injected noise").with_origin(NOISE).into(),
         TimeSeriesView::new("command").with_origin(COMMAND).into(),
-        TimeSeriesView::new("timing").with_origin("timing").into(),
-    ]);
+        TimeSeriesView::new("loop latency, us").with_origin("timing").into(),
+        TimeSeriesView::new("deadline misses").with_origin("misses").into(),
+    ])
+    .with_row_shares([3.0, 2.0, 2.0, 2.0, 1.0]);
     Blueprint::new(
         Horizontal::new([Vertical::new(left).with_row_shares(shares).into(), right.into()])
             .with_column_shares([1.0, 2.0]),

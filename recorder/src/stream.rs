@@ -188,7 +188,7 @@ impl Recorder {
         let q = s.positions();
         let d = m.draw(q[0], q.get(1).copied().unwrap_or(0.0));
         self.at(s.seq, s.sim_time_ns);
-        self.rec.log(scene::LINKS, &LineStrips2D::new([d.links]).with_radii([0.006]).with_colors([[40, 40, 40]]))?;
+        self.rec.log(scene::LINKS, &LineStrips2D::new([d.links]).with_radii([0.006]).with_colors([[230, 230, 230]]))?;
         self.rec.log(scene::JOINTS, &Points2D::new(d.links).with_radii([0.012]).with_colors([[200, 30, 30]]))?;
         if let Some((centre, size)) = d.cart {
             self.rec
