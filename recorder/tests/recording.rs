@@ -86,7 +86,6 @@ fn a_lockstep_recording_holds_every_tick_of_the_reference_loop() {
     let done = run.finish(true);
     assert!(done.output.status.success(), "{}", done.stderr());
     let decoded = decode(&rrd);
-    let _ = std::fs::remove_dir_all(&keep);
 
     assert_eq!(decoded.recordings.len(), 1, "one recording id for all data: {:?}", decoded.recordings);
     assert_eq!(decoded.recordings.iter().next(), Some(&done.domain));
@@ -119,9 +118,11 @@ fn a_lockstep_recording_holds_every_tick_of_the_reference_loop() {
     assert!(events.iter().any(|e| e == "run end after 3000 ticks"), "{events:?}");
     assert!(decoded.of("run").count() > 0, "run metadata");
 
+    // Where the Rerun CLI is installed, it must accept the file too.
     if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output() {
-        eprintln!("rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
     }
+    let _ = std::fs::remove_dir_all(&keep);
 }
 
 #[test]

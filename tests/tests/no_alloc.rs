@@ -1,0 +1,127 @@
+//! After start-up, the per-tick path of the stack allocates nothing: the
+//! plant model and RK4, plant-proc's tick (zero-order hold, statistics),
+//! noise-proc's noise, controller-proc's step (PDP delay line, LQR with
+//! differenced velocities), and the bus itself (publish, notify, wait,
+//! drain). A counting global allocator checks it, per thread.
+
+use models::{LinearModel, Plant, Rk4};
+use nalgebra::DMatrix;
+use stack_tests::counting::{Counting, allocations_in};
+use stack_tests::reference::root;
+
+use controller_proc::{Controller, Velocity};
+use noise_proc::NoiseInjector;
+use plant_proc::run::Run;
+use plant_proc::sim::{PlantSim, Switch};
+use wire::bus::message::StateSample;
+use wire::bus::port::MEASUREMENT;
+use wire::bus::{Bus, Domain};
+use wire::law::{ControlLaw, DelayRounding};
+use wire::{ControllerFile, PlantFile};
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn plant(name: &str) -> Plant {
+    Plant::from_file(&PlantFile::load(&root().join(format!("plants/{name}.toml"))).expect("plant file"))
+}
+
+#[test]
+fn the_models_and_rk4_do_not_allocate() {
+    let n = 20;
+    let linear = Plant::Linear(
+        LinearModel::new(
+            DMatrix::identity(n, n) * 2.0,
+            Some(DMatrix::identity(n, n) * 0.1),
+            DMatrix::from_fn(n, n, |i, j| if i == j { 3.0 } else { 0.1 }),
+            DMatrix::from_element(n, 2, 1.0),
+        )
+        .expect("valid"),
+    );
+    for plant in [plant("manipulator"), plant("dip-cart"), linear] {
+        let n = plant.dof();
+        let mut rk4 = Rk4::new(n);
+        let (mut q, mut qd, mut qdd) = (vec![0.1; n], vec![0.0; n], vec![0.0; n]);
+        let u = vec![0.2; plant.inputs()];
+        let count = allocations_in(|| {
+            for _ in 0..100 {
+                plant.acceleration(&q, &qd, &u, &mut qdd);
+                rk4.step(&plant, &mut q, &mut qd, &u, 1e-3);
+            }
+        });
+        assert_eq!(count, 0, "{n} DOF: {count} allocations in 100 steps");
+    }
+}
+
+/// One tick of every process, as the reference loop runs them, plus the
+/// figures the wall loop records.
+#[test]
+fn the_per_tick_steps_do_not_allocate() {
+    for (controller, velocity) in [("dip-cart-pdp-paper", Velocity::Sensor), ("dip-cart-lqr", Velocity::Difference)] {
+        let file = ControllerFile::load(&root().join(format!("controllers/{controller}.toml"))).expect("controller");
+        let law = ControlLaw::new(&file, 1000.0, DelayRounding::Refuse).expect("law");
+        let mut ctl = Controller::new(law, 1000.0, velocity, Some(100.0));
+        let noise = NoiseInjector::new(1e-9, 1e-9, 1_000_000, 7);
+        let sim = PlantSim::new(plant("dip-cart"), &[0.05, 0.05], 1000, 2);
+        let mut run = Run::new(sim, vec!["theta1".into(), "theta2".into()], [0.5, 1.0], None);
+        let mut tick = |run: &mut Run| {
+            let sensor = noise.apply(&run.measurement());
+            let command = ctl.step(&sensor).expect("a command");
+            let k = command.seq;
+            run.stats_mut().command(k, 50_000, false);
+            run.stats_mut().woke(20_000);
+            // A command arriving mid-tick, as in wall mode.
+            run.close_tick(&[Switch::new(0, command.input()), Switch::new(400_000, command.input())]);
+        };
+        for _ in 0..200 {
+            tick(&mut run); // start-up: the delay line fills
+        }
+        let count = allocations_in(|| {
+            for _ in 0..1000 {
+                tick(&mut run);
+            }
+        });
+        assert_eq!(count, 0, "{controller}: {count} allocations in 1000 ticks");
+    }
+}
+
+/// Publish, notify, wait and drain on a real iceoryx2 topic, in a domain of
+/// this test's own. Waiting and draining allocate nothing. Publishing makes
+/// exactly one allocation per sample, inside iceoryx2 0.10: every loan wraps
+/// the chunk's shared state in a new `Arc`
+/// (`port/details/chunk_mut_shared_state.rs`, `ChunkMutSharedState::new`),
+/// and `send_copy` loans too. The test pins that count, so a change either
+/// way is seen.
+#[test]
+fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
+    let domain = Domain::new(&format!("t{}-noalloc", std::process::id())).expect("domain");
+    {
+        let bus = Bus::join(&domain, "noalloc").expect("bus");
+        let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
+        let outlet = bus.outlet(MEASUREMENT).expect("outlet");
+        let mut seen = 0u64;
+        let (mut publish, mut receive) = (0, 0);
+        for k in 0..1100u64 {
+            let sample = StateSample::new(k, k * 1_000_000, &[0.1, 0.2], &[0.0, 0.0]);
+            let p = allocations_in(|| {
+                outlet.publish(sample).expect("publish");
+            });
+            let r = allocations_in(|| {
+                inlet.wait(std::time::Duration::from_millis(100)).expect("wait");
+                inlet.drain(|s| seen += s.seq).expect("drain");
+            });
+            if k >= 100 {
+                publish += p;
+                receive += r; // after start-up
+            }
+        }
+        assert_eq!(seen, (0..1100).sum::<u64>(), "every sample arrived");
+        assert_eq!(receive, 0, "waiting and draining allocated {receive} times in 1000 rounds");
+        assert_eq!(
+            publish, 1000,
+            "publishing: {publish} allocations for 1000 samples (iceoryx2's loan makes one each)"
+        );
+    }
+    let left = wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup");
+    assert!(left.is_empty(), "{left:?}");
+}
