@@ -95,7 +95,7 @@ fn the_per_tick_steps_do_not_allocate() {
 #[test]
 fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
     let domain = Domain::new(&format!("t{}-noalloc", std::process::id())).expect("domain");
-    {
+    let (seen, publish, receive) = {
         let bus = Bus::join(&domain, "noalloc").expect("bus");
         let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
         let outlet = bus.outlet(MEASUREMENT).expect("outlet");
@@ -115,13 +115,12 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
                 receive += r; // after start-up
             }
         }
-        assert_eq!(seen, (0..1100).sum::<u64>(), "every sample arrived");
-        assert_eq!(receive, 0, "waiting and draining allocated {receive} times in 1000 rounds");
-        assert_eq!(
-            publish, 1000,
-            "publishing: {publish} allocations for 1000 samples (iceoryx2's loan makes one each)"
-        );
-    }
+        (seen, publish, receive)
+    };
+    // Clean up first, so that a failing assertion leaves nothing behind.
     let left = wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup");
     assert!(left.is_empty(), "{left:?}");
+    assert_eq!(seen, (0..1100).sum::<u64>(), "every sample arrived");
+    assert_eq!(receive, 0, "waiting and draining allocated {receive} times in 1000 rounds");
+    assert_eq!(publish, 1000, "publishing: {publish} allocations for 1000 samples (iceoryx2's loan makes one each)");
 }

@@ -33,7 +33,11 @@ fn interrupting_the_launcher_stops_every_process() {
             break status;
         }
         if start.elapsed() > Duration::from_secs(20) {
+            // Stop whatever still runs in the domain, then fail.
             let _ = launcher.kill();
+            let _ = Command::new("pkill").args(["-KILL", "-f", &format!("--domain {domain}$")]).status();
+            std::thread::sleep(Duration::from_millis(200));
+            let _ = wire::bus::cleanup::remove_leftovers(&wire::bus::Domain::new(&domain).expect("domain"));
             let mut text = String::new();
             let _ = launcher.stderr.take().expect("piped").read_to_string(&mut text);
             panic!("the launcher did not stop:\n{text}");
