@@ -34,12 +34,16 @@ impl Controller {
         Self { law, velocity, saturation, period_s: 1.0 / rate_hz, last: None, gaps: 0 }
     }
 
-    /// The command answering `sample`, or `None` for a sample that is not
-    /// newer than the last one, or that ends the run. Lost ticks (a jump in
+    /// The command answering `sample`, or `None` for a sample of another
+    /// size, one that is not newer than the last one, or one that ends the
+    /// run. Lost ticks (a jump in
     /// `seq`) are held at the last sample, so the delay stays `N` ticks of
     /// time, and counted.
     pub fn step(&mut self, sample: &StateSample) -> Option<Command> {
         let n = self.law.dof();
+        if sample.dof as usize != n {
+            return None; // not this plant's sample
+        }
         let q = sample.positions();
         let ticks = match self.last {
             Some((seq, _)) if sample.seq <= seq => return None,
@@ -110,6 +114,10 @@ mod tests {
         assert_eq!(c.step(&s(3, 2.5)).expect("cmd").input(), &[-50.0]);
         assert_eq!(c.gaps(), 1);
         assert!(c.step(&s(3, 9.0)).is_none(), "a repeated tick is not answered");
+        assert!(
+            c.step(&StateSample::new(4, 4_000_000, &[1.0, 2.0], &[0.0, 0.0])).is_none(),
+            "a sample of another size"
+        );
     }
 
     #[test]

@@ -67,14 +67,15 @@ impl StateSample {
         s
     }
 
-    /// The positions in use.
+    /// The positions in use (a `dof` beyond the capacity, from a foreign
+    /// publisher, is clamped rather than trusted).
     pub fn positions(&self) -> &[f64] {
-        &self.q[..self.dof as usize]
+        &self.q[..self.dof.min(MAX_COORDINATES as u32) as usize]
     }
 
     /// The velocities in use.
     pub fn velocities(&self) -> &[f64] {
-        &self.qd[..self.dof as usize]
+        &self.qd[..self.dof.min(MAX_COORDINATES as u32) as usize]
     }
 
     /// Whether this is the last sample of the run.
@@ -119,7 +120,12 @@ impl Command {
 
     /// The inputs in use.
     pub fn input(&self) -> &[f64] {
-        &self.u[..self.inputs as usize]
+        &self.u[..self.inputs.min(MAX_INPUTS as u32) as usize]
+    }
+
+    /// Whether the plant may apply it: `inputs` values, all finite.
+    pub fn fits(&self, inputs: usize) -> bool {
+        inputs <= MAX_INPUTS && self.inputs as usize == inputs && self.input().iter().all(|v| v.is_finite())
     }
 }
 
@@ -163,5 +169,27 @@ impl PlantEvent {
             2 => Some(EventKind::EndOfRun),
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_command_fits_only_with_the_right_size_and_finite_values() {
+        let sample = StateSample::new(3, 3_000_000, &[0.1, 0.2], &[0.0, 0.0]);
+        let good = Command::answering(&sample, &[1.0]);
+        assert!(good.fits(1) && !good.fits(2));
+        let mut nan = good;
+        nan.u[0] = f64::NAN;
+        assert!(!nan.fits(1));
+        let mut oversized = good;
+        oversized.inputs = 99; // a foreign publisher's lie: clamped, refused, no panic
+        assert_eq!(oversized.input().len(), MAX_INPUTS);
+        assert!(!oversized.fits(99));
+        let mut lying = sample;
+        lying.dof = 1000;
+        assert_eq!(lying.positions().len(), MAX_COORDINATES);
     }
 }

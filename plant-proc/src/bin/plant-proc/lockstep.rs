@@ -45,7 +45,7 @@ fn await_command(
                 if c.seq != k {
                     return; // a stale command of an earlier tick
                 }
-                if c.input().len() == m && c.input().iter().all(|v| v.is_finite()) {
+                if c.fits(m) {
                     found = Some(c.u);
                 } else {
                     run.stats_mut().rejected();

@@ -49,7 +49,7 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Fai
         ports
             .commands
             .drain(|c: &Command| {
-                if c.input().len() != m || !c.input().iter().all(|v| v.is_finite()) {
+                if !c.fits(m) {
                     run.stats_mut().rejected();
                     return;
                 }
