@@ -142,6 +142,39 @@ mod tests {
         assert!(lag.abs() < bound && cross.abs() < bound, "lag {lag}, cross {cross}");
     }
 
+    /// The held process as a tick-rate controller reads it (Ts = 4 ticks):
+    /// its autocorrelation is the triangle `1 - lag / Ts` below one sample
+    /// time and zero from one sample time on. With n = 4e5 ticks (1e5
+    /// independent samples) the standard error of a zero correlation is
+    /// about sqrt(Ts_ticks / n) = 0.3%; each lag is held to five of them,
+    /// and the Ljung-Box statistic over the 20 lags Ts, 2 Ts, ... to the
+    /// 0.9999 quantile of chi-squared with 20 degrees of freedom (51.2).
+    #[test]
+    fn autocorrelation_is_a_triangle_of_one_sample_time() {
+        let (ts_ticks, tick_ns, n) = (4u64, 1_000_000u64, 400_000u64);
+        let noise = BandLimitedNoise::new(2e-6, ts_ticks * tick_ns, 11);
+        let xs: Vec<f64> = (0..n).map(|k| noise.at(0, k * tick_ns)).collect();
+        let (mean, var) = moments(&xs);
+        assert!((var / (2e-6 / 4e-3) - 1.0).abs() < 0.03, "variance {var}, expected P / Ts = 5e-4");
+        let r = |lag: usize| {
+            let c: f64 = xs.iter().zip(&xs[lag..]).map(|(a, b)| (a - mean) * (b - mean)).sum();
+            c / (xs.len() - lag) as f64 / var
+        };
+        let standard_error = (ts_ticks as f64 / n as f64).sqrt();
+        for lag in 1..ts_ticks as usize {
+            let expected = 1.0 - lag as f64 / ts_ticks as f64;
+            assert!((r(lag) - expected).abs() < 5.0 * standard_error, "lag {lag}: {} vs {expected}", r(lag));
+        }
+        let mut ljung_box = 0.0;
+        for lag in (ts_ticks as usize..).step_by(ts_ticks as usize).take(20) {
+            assert!(r(lag).abs() < 5.0 * standard_error, "lag {lag} ticks: r = {}", r(lag));
+            // On the independent samples: lag j = lag / Ts of N = n / Ts samples.
+            let (samples, j) = ((n / ts_ticks) as f64, (lag as u64 / ts_ticks) as f64);
+            ljung_box += samples * (samples + 2.0) * r(lag).powi(2) / (samples - j);
+        }
+        assert!(ljung_box < 51.2, "Ljung-Box Q = {ljung_box} over 20 lags");
+    }
+
     #[test]
     fn same_seed_same_noise_other_seed_other_noise() {
         assert_eq!(standard_normal(1, 2, 3), standard_normal(1, 2, 3));
