@@ -22,6 +22,7 @@ pub mod fully;
 pub mod lyapunov;
 pub mod modal;
 pub mod mode;
+pub mod noise;
 pub mod pade;
 pub mod plot;
 pub mod simulate;
