@@ -9,7 +9,7 @@
 #   scripts/run-stack.sh --plant FILE --controller FILE --mode wall|lockstep \
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
 #       [--velocity-noise-power P] [--noise-sample-time S] [--seed N] \
-#       [--domain D] [--summary FILE] [--trace FILE] [--velocity sensor|difference] \
+#       [--domain D] [--summary FILE] [--window-start S] [--trace FILE] [--velocity sensor|difference] \
 #       [--saturation U] [--label TEXT] [--rt] \
 #       [--record save:FILE.rrd|connect[:URL]|spawn|none]
 #
@@ -22,7 +22,7 @@ usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
-noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= trace=
+noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
 velocity=sensor saturation= label= rt= record=none
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
@@ -39,6 +39,7 @@ while [ $# -gt 0 ]; do
         --seed) seed=$2; shift 2;;
         --domain) domain=$2; shift 2;;
         --summary) summary=$2; shift 2;;
+        --window-start) window=$2; shift 2;;
         --trace) trace=$2; shift 2;;
         --velocity) velocity=$2; shift 2;;
         --saturation) saturation=$2; shift 2;;
@@ -105,7 +106,7 @@ start controller "$PDP_BIN/controller-proc" --controller "$controller" --plant "
 start noise "$PDP_BIN/noise-proc" --position-noise-power "$noise" --velocity-noise-power "$vnoise" \
     --sample-time "$sample_time" --seed "$seed" "${common[@]}"
 start plant "$PDP_BIN/plant-proc" --plant "$plant" --rate "$rate" --duration "$duration" --mode "$mode" \
-    --initial="$initial" ${summary:+--summary "$summary"} ${trace:+--trace "$trace"} \
+    --initial="$initial" ${summary:+--summary "$summary"} ${window:+--window-start "$window"} ${trace:+--trace "$trace"} \
     ${label:+--label "$label"} $rt $wait_rec "${common[@]}"
 pids=; for n in "${names[@]}"; do pids+="${pids:+, }$n ${pid_of[$n]}"; done
 echo "run-stack: domain $domain: $pids" >&2

@@ -135,6 +135,45 @@ pub fn tick_label(v: f64, step: f64) -> String {
     label
 }
 
+/// How an axis reads its data values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AxisKind {
+    /// The values themselves: 1-2-5 ticks.
+    #[default]
+    Linear,
+    /// Common logarithms of the quantity shown (the caller passes `log10 v`):
+    /// ticks at whole decades, labelled with the quantity (`1e-9`, `1`, `100`).
+    Decades,
+}
+
+/// The ticks on `lo..hi` of an axis of this kind and their step (at most
+/// `max_ticks`, except that a decade axis always shows at least its two
+/// ends' decades when they fall inside).
+pub fn axis_ticks(kind: AxisKind, lo: f64, hi: f64, max_ticks: usize) -> (Vec<f64>, f64) {
+    match kind {
+        AxisKind::Linear => (nice_ticks(lo, hi, max_ticks), tick_step(lo, hi, max_ticks)),
+        AxisKind::Decades => {
+            let (lo, hi) = sanitize_range((lo, hi));
+            let (first, last) = (lo.ceil() as i64, hi.floor() as i64);
+            let count = (last - first + 1).max(1) as usize;
+            let stride = count.div_ceil(max_ticks.max(1)).max(1);
+            let ticks = (first..=last).step_by(stride).map(|k| k as f64).collect();
+            (ticks, stride as f64)
+        }
+    }
+}
+
+/// The label of tick `v` on an axis of this kind and tick step `step`.
+pub fn axis_label(kind: AxisKind, v: f64, step: f64) -> String {
+    match kind {
+        AxisKind::Linear => tick_label(v, step),
+        AxisKind::Decades => match v.round() as i32 {
+            k @ 0..=3 => format!("{}", 10i64.pow(k as u32)),
+            k => format!("1e{k}"),
+        },
+    }
+}
+
 /// `"1.50e-6"` stays; `"2e0"` becomes `"2"`.
 fn trim_exponent(s: &str) -> String {
     s.strip_suffix("e0").unwrap_or(s).to_string()

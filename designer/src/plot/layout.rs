@@ -2,9 +2,9 @@
 //! labels, ticks that do not collide, the legend placed where it covers no
 //! data.
 
+use super::geometry::polygon_contains;
 use super::svg::text_width;
-use super::{Bounds, Figure, Item, LegendPosition, Point, Scale, clip_segment, nice_ticks, tick_label};
-use super::{geometry::polygon_contains, tick_step};
+use super::{AxisKind, Bounds, Figure, Item, LegendPosition, Point, Scale, axis_label, axis_ticks, clip_segment};
 
 /// Font size of the title, px.
 pub(super) const TITLE_PX: f64 = 18.0;
@@ -37,6 +37,8 @@ pub(super) struct Layout {
     /// Tick values on the y axis, and their step.
     pub(super) y_ticks: Vec<f64>,
     pub(super) y_step: f64,
+    /// How each axis reads its data (x, y).
+    pub(super) kinds: (AxisKind, AxisKind),
     /// Top-left corner of the legend box, if drawn.
     pub(super) legend_at: Option<(f64, f64)>,
     /// Width and height of the legend box, px.
@@ -136,8 +138,8 @@ fn layout_for(fig: &Figure, placement: Placement) -> Layout {
     // height; estimate that without the legend, then refine once.
     let y_axis = |plot_h: f64| {
         let max_ticks = ((plot_h / 45.0) as usize).clamp(3, 11);
-        let (ticks, step) = (nice_ticks(b.y0, b.y1, max_ticks), tick_step(b.y0, b.y1, max_ticks));
-        let label_w = ticks.iter().map(|&v| text_width(&tick_label(v, step), TICK_PX)).fold(0.0, f64::max);
+        let (ticks, step) = axis_ticks(fig.axes.1, b.y0, b.y1, max_ticks);
+        let label_w = ticks.iter().map(|&v| text_width(&axis_label(fig.axes.1, v, step), TICK_PX)).fold(0.0, f64::max);
         (ticks, step, label_w)
     };
     let y_label_band = if fig.y_label.is_empty() { 0.0 } else { LABEL_PX + 10.0 };
@@ -153,7 +155,7 @@ fn layout_for(fig: &Figure, placement: Placement) -> Layout {
     let (y_ticks, y_step, label_w) = y_axis(plot_h);
     let left = left_for(label_w);
     let plot_w = (w - left - right).max(40.0);
-    let (x_ticks, x_step) = x_ticks(b, plot_w);
+    let (x_ticks, x_step) = x_ticks(fig.axes.0, b, plot_w);
     let legend_at = match placement {
         Placement::Inner => None,
         Placement::Outside => Some((left + plot_w + 16.0, top)),
@@ -166,6 +168,7 @@ fn layout_for(fig: &Figure, placement: Placement) -> Layout {
         x_step,
         y_ticks,
         y_step,
+        kinds: fig.axes,
         legend_at,
         legend_size: size,
         legend_cols: cols,
@@ -175,11 +178,11 @@ fn layout_for(fig: &Figure, placement: Placement) -> Layout {
 
 /// Ticks for the x axis of a plot `plot_w` px wide: as many as fit with
 /// their labels apart (at most one per 70 px).
-fn x_ticks(b: &Bounds, plot_w: f64) -> (Vec<f64>, f64) {
+fn x_ticks(kind: AxisKind, b: &Bounds, plot_w: f64) -> (Vec<f64>, f64) {
     let mut max_ticks = ((plot_w / 70.0) as usize).clamp(2, 11);
     loop {
-        let (ticks, step) = (nice_ticks(b.x0, b.x1, max_ticks), tick_step(b.x0, b.x1, max_ticks));
-        let widest = ticks.iter().map(|&v| text_width(&tick_label(v, step), TICK_PX)).fold(0.0, f64::max);
+        let (ticks, step) = axis_ticks(kind, b.x0, b.x1, max_ticks);
+        let widest = ticks.iter().map(|&v| text_width(&axis_label(kind, v, step), TICK_PX)).fold(0.0, f64::max);
         if max_ticks <= 2 || ticks.len() as f64 * (widest + 18.0) <= plot_w {
             return (ticks, step);
         }

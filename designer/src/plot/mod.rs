@@ -35,7 +35,7 @@ mod svg;
 #[cfg(test)]
 mod tests;
 
-pub use axis::{Scale, nice_ticks, sanitize_range, tick_label, tick_step};
+pub use axis::{AxisKind, Scale, axis_label, axis_ticks, nice_ticks, sanitize_range, tick_label, tick_step};
 pub use color::{SERIES, count_color, count_text_color, series_color};
 pub use geometry::{Bounds, HalfPlane, Point, clip_polygon, clip_segment, polyline_runs, region_polygon};
 pub use svg::escape;
@@ -103,6 +103,7 @@ pub struct Figure {
     items: Vec<Item>,
     legend: Vec<LegendEntry>,
     legend_position: LegendPosition,
+    axes: (AxisKind, AxisKind),
 }
 
 /// Something drawn in the plot area, in data coordinates.
@@ -149,7 +150,15 @@ impl Figure {
             items: Vec::new(),
             legend: Vec::new(),
             legend_position: LegendPosition::Auto,
+            axes: (AxisKind::Linear, AxisKind::Linear),
         }
+    }
+
+    /// The same figure with these axis kinds (x, y). For a log-log plot give
+    /// [`AxisKind::Decades`] to both and pass every coordinate as its `log10`.
+    pub fn axes(mut self, x: AxisKind, y: AxisKind) -> Self {
+        self.axes = (x, y);
+        self
     }
 
     /// The same figure at another size (at least 240 x 180 px).

@@ -7,7 +7,7 @@ use super::layout::{
     LABEL_PX, LEGEND_KEY_PX, LEGEND_PX, LEGEND_ROW_PX, Layout, PAD_PX, TICK_LEN_PX, TICK_PX, TITLE_PX, layout,
 };
 use super::svg::{escape, num, text_width};
-use super::{Figure, Item, LegendKey, Point, tick_label};
+use super::{Figure, Item, LegendKey, Point, axis_label};
 
 /// Font family of all text.
 const FONT: &str = "DejaVu Sans, Helvetica, Arial, sans-serif";
@@ -183,7 +183,7 @@ fn axes(s: &mut String, fig: &Figure, l: &Layout, w: f64) {
             r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
             num(l.x.to_px(v)),
             num(x_label_y),
-            escape(&typeset_minus(&tick_label(v, l.x_step)))
+            escape(&typeset_minus(&axis_label(l.kinds.0, v, l.x_step)))
         );
     }
     for &v in &l.y_ticks {
@@ -192,7 +192,7 @@ fn axes(s: &mut String, fig: &Figure, l: &Layout, w: f64) {
             r#"<text x="{}" y="{}" dy="0.35em" text-anchor="end">{}</text>"#,
             num(a.x0 - TICK_LEN_PX - 4.0),
             num(l.y.to_px(v)),
-            escape(&typeset_minus(&tick_label(v, l.y_step)))
+            escape(&typeset_minus(&axis_label(l.kinds.1, v, l.y_step)))
         );
     }
     let _ = writeln!(s, "</g>");

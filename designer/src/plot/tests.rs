@@ -296,3 +296,22 @@ fn plot_cells_skip_none_and_clip_to_the_axes() {
     let right = rects.iter().map(|r| attr_after(r, "", "x=\"") + attr_after(r, "", "width=\"")).fold(0.0, f64::max);
     assert!((right - frame_right_edge(&svg)).abs() < 0.02, "{right}");
 }
+
+/// A log-log figure: decade ticks labelled with the quantity, thinned to
+/// fit, and the data placed by its logarithm.
+#[test]
+fn decade_axes_label_whole_decades() {
+    assert_eq!(
+        axis_ticks(AxisKind::Decades, -12.3, -5.0, 11),
+        (vec![-12.0, -11.0, -10.0, -9.0, -8.0, -7.0, -6.0, -5.0], 1.0)
+    );
+    assert_eq!(axis_ticks(AxisKind::Decades, -12.0, 0.0, 5).0, vec![-12.0, -9.0, -6.0, -3.0, 0.0]);
+    assert_eq!(axis_label(AxisKind::Decades, -9.0, 1.0), "1e-9");
+    assert_eq!(axis_label(AxisKind::Decades, 2.0, 1.0), "100");
+    let mut fig = Figure::new("rms", "noise power", "rms", (-12.0, -6.0), (-5.0, -1.0))
+        .axes(AxisKind::Decades, AxisKind::Decades);
+    fig.line(&[(-12.0, -4.5), (-6.0, -1.5)], &LineStyle::solid("#000000", 1.0), Some("sqrt(P)"));
+    let svg = fig.to_svg();
+    check_xml(&svg).unwrap();
+    assert!(svg.contains(">1e\u{2212}12<") && svg.contains(">1e\u{2212}1<"), "decade labels missing");
+}

@@ -50,6 +50,43 @@ pub enum Command {
     Region(RegionArgs),
     /// The LQR baseline controller (Eq. 57), u = -K [q; q'].
     Lqr(LqrArgs),
+    /// Predicted steady-state RMS of a loop under band-limited sensor noise
+    /// (the frequency integral of H S H*).
+    Noise(NoiseArgs),
+}
+
+/// Where an LQR controller's velocities come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VelocityArg {
+    /// A (noisy) velocity sensor.
+    Sensor,
+    /// Backward differences of the noisy positions over one tick.
+    Difference,
+}
+
+#[derive(Debug, Args)]
+pub struct NoiseArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    /// Controller file(s) from pdp-design (repeat to compare).
+    #[arg(long, required = true)]
+    pub controller: Vec<PathBuf>,
+    /// Noise power (PSD height) on each measured position, rad^2 s.
+    #[arg(long, value_parser = non_negative)]
+    pub position_noise_power: f64,
+    /// Noise power on each measured velocity, (rad/s)^2 s.
+    #[arg(long, value_parser = non_negative, default_value_t = 0.0)]
+    pub velocity_noise_power: f64,
+    /// Each noise sample is held this long, s (default: one tick).
+    #[arg(long, value_parser = positive)]
+    pub sample_time: Option<f64>,
+    /// Controller rate, Hz: commands are held one tick of 1/rate.
+    #[arg(long, value_parser = positive, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Where LQR's velocities come from.
+    #[arg(long, value_enum, default_value_t = VelocityArg::Sensor)]
+    pub velocity: VelocityArg,
 }
 
 /// Step 1's weights: Q = q I (or diag of 2n values), R = r I (or diag).
@@ -300,6 +337,11 @@ pub struct ChartArgs {
 fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() { Ok(v) } else { Err(format!("'{s}' is not a finite number")) }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v >= 0.0 { Ok(v) } else { Err(format!("must be >= 0, got {v}")) }
 }
 
 fn positive(s: &str) -> Result<f64, String> {

@@ -12,6 +12,7 @@ mod inputs;
 mod linearize;
 mod lqr;
 mod mode;
+mod noise;
 mod output;
 mod region;
 mod roots;
@@ -54,5 +55,6 @@ fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Roots(a) => roots::run(a, cli.format),
         Command::Region(a) => region::run(a, cli.format),
         Command::Lqr(a) => lqr::run(a, cli.format),
+        Command::Noise(a) => noise::run(a, cli.format),
     }
 }
