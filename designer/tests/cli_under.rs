@@ -132,3 +132,65 @@ fn bad_input_of_the_under_actuated_commands() {
     let manipulator_plant = format!("{}/../plants/manipulator.toml", env!("CARGO_MANIFEST_DIR"));
     bad(&["region", "--plant", &manipulator_plant, "--out", "x.svg"], &["manipulator.toml", "m n = 2"]);
 }
+
+fn controller(name: &str) -> String {
+    format!("{}/../controllers/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `pdp-design noise`: the paper's PDP and the LQR baseline at power 1e-9
+/// (the figures the exact digital model confirms to 1e-4, see
+/// noise_covariance.rs), RMS scaling as sqrt(P), and its bad input.
+#[test]
+fn noise_predicts_the_steady_state_rms() {
+    let at = |power: &str, velocity: &str| {
+        json(&[
+            "noise",
+            "--plant",
+            &dip(),
+            "--controller",
+            &controller("dip-cart-pdp-paper.toml"),
+            "--controller",
+            &controller("dip-cart-lqr.toml"),
+            &format!("--position-noise-power={power}"),
+            &format!("--velocity-noise-power={power}"),
+            "--velocity",
+            velocity,
+            "--format",
+            "json",
+        ])
+    };
+    let v = at("1e-9", "sensor");
+    let theta1 = |v: &Value, i: usize| num(&v[i]["position_rms"][0]);
+    println!("theta1 rms: PDP {}, LQR {}", theta1(&v, 0), theta1(&v, 1));
+    assert!((theta1(&v, 0) / 1.23267e-3 - 1.0).abs() < 1e-4 && (theta1(&v, 1) / 4.31023e-4 - 1.0).abs() < 1e-4);
+    assert_eq!((v[0]["velocity"].as_str(), v[1]["velocity"].as_str()), (Some("none"), Some("sensor")));
+    let w = at("1e-7", "difference");
+    assert!((theta1(&w, 0) / theta1(&v, 0) - 10.0).abs() < 1e-6, "sqrt(P) scaling");
+    assert!((theta1(&w, 1) / 5.7498e-3 - 1.0).abs() < 1e-4, "differenced LQR");
+}
+
+#[test]
+fn noise_bad_input() {
+    let pdp = controller("dip-cart-pdp-paper.toml");
+    bad(
+        &["noise", "--plant", &dip(), "--controller", &pdp, "--position-noise-power=-1"],
+        &["--position-noise-power", ">= 0"],
+    );
+    bad(
+        &["noise", "--plant", &dip(), "--controller", &pdp, "--position-noise-power", "1e-9", "--rate", "0"],
+        &["--rate"],
+    );
+    let manipulator = controller("manipulator-paper.toml");
+    bad(
+        &["noise", "--plant", &dip(), "--controller", &manipulator, "--position-noise-power", "1e-9"],
+        &["manipulator-paper.toml"],
+    );
+    let unstable = scratch(
+        "zero-gain.toml",
+        "plant = \"dip-cart\"\ndof = 2\ninputs = 1\n[pdp]\ntau_s = 0.1\nposition_gain = [[0.0, 0.0]]\ndelayed_gain = [[0.0, 0.0]]\n",
+    );
+    bad(
+        &["noise", "--plant", &dip(), "--controller", unstable.to_str().unwrap(), "--position-noise-power", "1e-9"],
+        &["zero-gain.toml", "not asymptotically stable"],
+    );
+}
