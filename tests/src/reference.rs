@@ -30,6 +30,8 @@ pub struct Scenario {
     pub noise_power: f64,
     /// Noise seed.
     pub seed: u64,
+    /// Velocity noise power (0: none).
+    pub velocity_noise_power: f64,
 }
 
 /// The workspace root.
@@ -48,7 +50,7 @@ pub fn run(s: &Scenario) -> (String, Outcome) {
     let end = ticks as f64 / f64::from(s.rate);
     let law = ControlLaw::new(&file, f64::from(s.rate), DelayRounding::Refuse).expect("law");
     let mut controller = Controller::new(law, f64::from(s.rate), Velocity::Sensor, None);
-    let noise = NoiseInjector::new(s.noise_power, 0.0, 1_000_000_000 / u64::from(s.rate), s.seed);
+    let noise = NoiseInjector::new(s.noise_power, s.velocity_noise_power, 1_000_000_000 / u64::from(s.rate), s.seed);
     let sim = PlantSim::new(plant, &s.initial, s.rate, 1);
     let mut run = Run::new(sim, names, [end / 2.0, end], Some(ticks as usize));
     for _ in 0..ticks {

@@ -15,6 +15,7 @@ fn dip(controller: &'static str, rate: u32) -> Scenario {
         initial: vec![0.05, 0.05],
         noise_power: 0.0,
         seed: 1,
+        velocity_noise_power: 0.0,
     }
 }
 

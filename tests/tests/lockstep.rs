@@ -6,7 +6,16 @@ use stack_tests::reference::{self, Scenario};
 use stack_tests::stack::run_stack;
 
 fn scenario(plant: &'static str, controller: &'static str, duration: f64, initial: &[f64]) -> Scenario {
-    Scenario { plant, controller, rate: 1000, duration, initial: initial.to_vec(), noise_power: 0.0, seed: 1 }
+    Scenario {
+        plant,
+        controller,
+        rate: 1000,
+        duration,
+        initial: initial.to_vec(),
+        noise_power: 0.0,
+        seed: 1,
+        velocity_noise_power: 0.0,
+    }
 }
 
 /// Runs `s` twice in lockstep; checks the final deviation, the equality of

@@ -13,6 +13,7 @@ fn noisy(seed: u64) -> Scenario {
         initial: vec![0.05, 0.05],
         noise_power: 1e-9,
         seed,
+        velocity_noise_power: 0.0,
     }
 }
 

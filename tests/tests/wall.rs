@@ -16,6 +16,7 @@ fn wall_mode_stabilizes_and_accounts_for_every_tick() {
         initial: vec![0.05, 0.05],
         noise_power: 0.0,
         seed: 1,
+        velocity_noise_power: 0.0,
     };
     let run = run_stack(&s, "wall", &[]);
     assert!(run.output.status.success(), "{}", run.stderr());
