@@ -3,7 +3,7 @@
 //! reference loop drive it the same way: publish [`Run::measurement`], obtain
 //! the commands, [`Run::close_tick`].
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use wire::bus::message::{MAX_COORDINATES, StateSample};
 
 use crate::sim::{PlantSim, Switch};
@@ -21,7 +21,7 @@ pub struct Run {
 }
 
 /// The summary file (`--summary`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// `--label`, if given.
     #[serde(skip_serializing_if = "Option::is_none")]

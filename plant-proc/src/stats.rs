@@ -6,7 +6,7 @@
 //! is measured on the machine and differs from run to run.
 
 use hdrhistogram::Histogram;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use wire::bus::os::Usage;
 
 /// Accumulates per-tick figures; allocates only in [`RunStats::new`].
@@ -28,7 +28,7 @@ pub struct RunStats {
 }
 
 /// Percentiles of a latency, us (from a histogram with 3 significant digits).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Percentiles {
     /// How many values.
     pub count: u64,
@@ -43,7 +43,7 @@ pub struct Percentiles {
 }
 
 /// One coordinate over the steady-state window.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoordinateFigures {
     /// Its name in the plant file.
     pub name: String,
@@ -56,7 +56,7 @@ pub struct CoordinateFigures {
 }
 
 /// The deterministic part of the summary.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     /// Ticks integrated.
     pub ticks: u64,
@@ -81,7 +81,7 @@ pub struct Outcome {
 }
 
 /// The measured part of the summary.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// Loop closure: measurement publish to command arrival.
     pub loop_latency: Percentiles,

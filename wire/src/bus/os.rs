@@ -89,7 +89,7 @@ pub fn termination_requested() -> bool {
 }
 
 /// This process's resource usage so far.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Usage {
     /// User plus system CPU time, s.
     pub cpu_s: f64,
