@@ -1,6 +1,6 @@
 //! The dependency direction of README's architecture table, checked on the
 //! workspace's own manifests (`cargo metadata`): libraries never reach the
-//! processes, nothing real-time reaches rerun, and the designer never
+//! processes, nothing real-time reaches rerun, nothing reaches the benchmark, and the designer never
 //! touches IPC (iceoryx2 is optional in `wire`, behind its `bus` feature,
 //! and the designer does not turn that feature on).
 
@@ -18,6 +18,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("noise-proc", &["wire"]),
     ("controller-proc", &["wire"]),
     ("recorder", &["wire", "models", "iceoryx2", "rerun"]),
+    ("bench", &["wire", "models", "designer", "plant-proc"]),
 ];
 
 const WATCHED: &[&str] = &[
@@ -28,6 +29,7 @@ const WATCHED: &[&str] = &[
     "noise-proc",
     "controller-proc",
     "recorder",
+    "bench",
     "stack-tests",
     "iceoryx2",
     "rerun",

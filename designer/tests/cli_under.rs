@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bad, json, num, plant};
+use common::{bad, json, num, plant, run};
 use serde_json::Value;
 
 fn dip() -> String {
@@ -164,6 +164,27 @@ fn noise_predicts_the_steady_state_rms() {
     println!("theta1 rms: PDP {}, LQR {}", theta1(&v, 0), theta1(&v, 1));
     assert!((theta1(&v, 0) / 1.23267e-3 - 1.0).abs() < 1e-4 && (theta1(&v, 1) / 4.31023e-4 - 1.0).abs() < 1e-4);
     assert_eq!((v[0]["velocity"].as_str(), v[1]["velocity"].as_str()), (Some("none"), Some("sensor")));
+    // Latency as an input delay: 5 ms costs the paper's PDP about 6% in
+    // theta1; 20 ms destabilizes the loop.
+    let late = |latency: &str| {
+        run(&[
+            "noise",
+            "--plant",
+            &dip(),
+            "--controller",
+            &controller("dip-cart-pdp-paper.toml"),
+            "--position-noise-power=1e-9",
+            &format!("--latency={latency}"),
+            "--format",
+            "json",
+        ])
+    };
+    let slow: Value = serde_json::from_slice(&late("0.005").stdout).expect("JSON");
+    let factor = num(&slow[0]["position_rms"][0]) / theta1(&v, 0);
+    assert!(factor > 1.05 && factor < 2.0, "5 ms of latency: factor {factor}");
+    let unstable = late("0.02");
+    assert_eq!(unstable.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&unstable.stderr).contains("not asymptotically stable"));
     let w = at("1e-7", "difference");
     assert!((theta1(&w, 0) / theta1(&v, 0) - 10.0).abs() < 1e-6, "sqrt(P) scaling");
     assert!((theta1(&w, 1) / 5.7498e-3 - 1.0).abs() < 1e-4, "differenced LQR");

@@ -146,7 +146,7 @@ struct Tolerance {
 fn compare(name: &str, feedback: &Feedback, tolerance: Tolerance) {
     let (plant, h) = (dip(), 1e-3);
     let noise = SensorNoise { position_power: 1e-9, velocity_power: 1e-9, sample_time_s: h };
-    let predicted = covariance(&plant, feedback, &noise, h).unwrap();
+    let predicted = covariance(&plant, feedback, &noise, h / 2.0).unwrap();
     let exact = exact_digital(&plant, feedback, &noise, h);
     let errors = [
         relative(&predicted.position, &exact.position),
@@ -191,8 +191,10 @@ fn an_unstable_loop_has_no_steady_state() {
     let noise = SensorNoise { position_power: 1e-9, velocity_power: 0.0, sample_time_s: 1e-3 };
     let zero = Feedback::pdp(&DMatrix::zeros(1, 2), &DMatrix::zeros(1, 2), 0.1);
     assert!(
-        matches!(covariance(&dip(), &zero, &noise, 1e-3), Err(NoiseError::Unstable { abscissa }) if abscissa > 0.0)
+        matches!(covariance(&dip(), &zero, &noise, 0.5e-3), Err(NoiseError::Unstable { abscissa }) if abscissa > 0.0)
     );
     let bad = SensorNoise { sample_time_s: 0.0, ..noise };
-    assert_eq!(covariance(&dip(), &pdp_paper(), &bad, 1e-3), Err(NoiseError::SampleTime(0.0)));
+    assert_eq!(covariance(&dip(), &pdp_paper(), &bad, 0.5e-3), Err(NoiseError::SampleTime(0.0)));
+    let late = covariance(&dip(), &pdp_paper(), &noise, -1.0);
+    assert_eq!(late, Err(NoiseError::InputDelay(-1.0)));
 }

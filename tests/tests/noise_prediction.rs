@@ -18,7 +18,7 @@ fn predicted(controller: &str) -> Vec<f64> {
     let file = wire::ControllerFile::load(&root().join(controller)).expect("controller file");
     let noise = SensorNoise { position_power: POWER, velocity_power: POWER, sample_time_s: 1e-3 };
     let feedback = Feedback::of_controller(&file, None).expect("a law");
-    covariance(&plant, &feedback, &noise, 1e-3).expect("a stable loop").position_rms()
+    covariance(&plant, &feedback, &noise, 0.5e-3).expect("a stable loop").position_rms()
 }
 
 fn measured(controller: &'static str) -> Vec<f64> {

@@ -146,6 +146,9 @@ pub enum NoiseError {
         /// Real part of the rightmost root.
         abscissa: f64,
     },
+    /// The input delay is negative or not finite.
+    #[error("input delay {0} s: must be finite and >= 0")]
+    InputDelay(f64),
     /// The noise sample time is not positive and finite.
     #[error("noise sample time {0} s: must be positive and finite")]
     SampleTime(f64),
@@ -161,7 +164,9 @@ pub enum NoiseError {
 }
 
 /// The steady-state covariance of `plant` under `feedback` and `noise`, with
-/// the commands held for `tick_s` seconds (0 for a continuous controller).
+/// the commands reaching the plant `input_delay_s` after the sample they
+/// answer: half a tick for a zero-order hold (`tick / 2`), plus whatever
+/// latency the computation and transport add (0 for a continuous controller).
 ///
 /// # Errors
 ///
@@ -171,13 +176,16 @@ pub fn covariance(
     plant: &LinearPlant,
     feedback: &Feedback,
     noise: &SensorNoise,
-    tick_s: f64,
+    input_delay_s: f64,
 ) -> Result<Covariance, NoiseError> {
     let ts = noise.sample_time_s;
     if !(ts.is_finite() && ts > 0.0) {
         return Err(NoiseError::SampleTime(ts));
     }
-    let hold = tick_s / 2.0;
+    if !(input_delay_s.is_finite() && input_delay_s >= 0.0) {
+        return Err(NoiseError::InputDelay(input_delay_s));
+    }
+    let hold = input_delay_s;
     let dde = loop_dde(plant, feedback, hold)?;
     let spectrum = rightmost(&dde, 0.0, &SpectrumOptions::default())?;
     if spectrum.abscissa() >= 0.0 {

@@ -87,6 +87,10 @@ pub struct NoiseArgs {
     /// Where LQR's velocities come from.
     #[arg(long, value_enum, default_value_t = VelocityArg::Sensor)]
     pub velocity: VelocityArg,
+    /// Latency from sampling to the command's arrival, s, added to the
+    /// hold's half tick (a wall-clock stack's wake lateness plus loop latency).
+    #[arg(long, value_parser = non_negative, default_value_t = 0.0)]
+    pub latency: f64,
 }
 
 /// Step 1's weights: Q = q I (or diag of 2n values), R = r I (or diag).

@@ -40,7 +40,7 @@ pub fn run(args: &NoiseArgs, format: Format) -> Result<(), CliError> {
             (None, VelocityArg::Sensor) => "sensor",
             (None, VelocityArg::Difference) => "difference",
         };
-        let c = covariance(&loaded.linear, &feedback, &noise, tick)
+        let c = covariance(&loaded.linear, &feedback, &noise, tick / 2.0 + args.latency)
             .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         predictions.push(Prediction {
             controller: path.display().to_string(),
@@ -54,8 +54,13 @@ pub fn run(args: &NoiseArgs, format: Format) -> Result<(), CliError> {
         Format::Json => print_json(&predictions),
         Format::Text | Format::Csv => {
             println!(
-                "{} at {} Hz, noise power {:e} on positions and {:e} on velocities, held {} s (linearized, steady state):",
-                loaded.file.name, args.rate, noise.position_power, noise.velocity_power, noise.sample_time_s
+                "{} at {} Hz (latency {} s), noise power {:e} on positions and {:e} on velocities, held {} s (linearized, steady state):",
+                loaded.file.name,
+                args.rate,
+                args.latency,
+                noise.position_power,
+                noise.velocity_power,
+                noise.sample_time_s
             );
             let names = loaded.plant.coordinates();
             for p in &predictions {
