@@ -21,6 +21,7 @@ fn dip(duration: f64) -> Scenario {
         initial: vec![0.05, 0.05],
         noise_power: 1e-9,
         seed: 3,
+        velocity_noise_power: 0.0,
     }
 }
 
