@@ -78,6 +78,11 @@ fn rms_figure(inputs: &Inputs, quantity: &str, unit: &str, pick: &Pick) -> Strin
             }
         }
         fig.markers(&means, &color, 4.0, Some(&contender.label));
+        // Where every run was lost there is no RMS to plot: say so, in its colour.
+        let top = fig.bounds().y1 - 0.15 - 0.12 * k as f64;
+        for c in mine.iter().filter(|c| c.runs > 0 && c.lost == c.runs) {
+            fig.text(log(c.level) + shift, top, "lost", 12.0, &color);
+        }
     }
     fig.to_svg()
 }

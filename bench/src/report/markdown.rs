@@ -117,6 +117,16 @@ fn verdict(md: &mut String, inputs: &Inputs) {
             );
         }
     }
+    for w in inputs.analysis.rankings.windows(2).filter(|w| w[0].order != w[1].order) {
+        let names = |order: &[usize]| order.iter().map(|&i| label(i)).collect::<Vec<_>>().join(" > ");
+        let _ = writeln!(
+            md,
+            "The order changes at P = {:e}: {} below, {} from here (a swap inside overlapping intervals is not a finding).\n",
+            w[1].level,
+            names(&w[0].order),
+            names(&w[1].order)
+        );
+    }
 }
 
 fn find<'a>(inputs: &'a Inputs, level: f64, contender: usize) -> &'a Cell {
