@@ -132,7 +132,8 @@ while [ ${#done_[@]} -lt ${#names[@]} ]; do
             stop_all
         fi
     done
-    [ ${#done_[@]} -eq ${#names[@]} ] || sleep 0.1
+    # (a Ctrl-C in a terminal signals the sleep too: that must not end the script)
+    [ ${#done_[@]} -eq ${#names[@]} ] || sleep 0.1 || true
 done
 trap - INT TERM
 

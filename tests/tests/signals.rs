@@ -1,7 +1,11 @@
 //! Ctrl-C on the launcher stops the whole set by PID, the plant still writes
-//! its partial summary, and nothing is left behind.
+//! its partial summary, and nothing is left behind: whether the signal goes
+//! to the launcher alone (`kill -INT PID`) or, as a terminal's Ctrl-C does,
+//! to its whole process group (every process of the set, and whatever the
+//! launcher is running at that instant).
 
 use std::io::Read;
+use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -10,8 +14,17 @@ use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain}
 
 #[test]
 fn interrupting_the_launcher_stops_every_process() {
+    interrupt("sigint", false);
+}
+
+#[test]
+fn ctrl_c_to_the_whole_group_stops_every_process_and_cleans_up() {
+    interrupt("sigint-group", true);
+}
+
+fn interrupt(tag: &str, whole_group: bool) {
     let _one = exclusive();
-    let domain = unique_domain("sigint");
+    let domain = unique_domain(tag);
     let summary = std::env::temp_dir().join(format!("{domain}.json"));
     let mut launcher = Command::new("bash")
         .arg(root().join("scripts/run-stack.sh"))
@@ -22,10 +35,13 @@ fn interrupting_the_launcher_stops_every_process() {
         .env("PDP_BIN", bin_dir())
         .current_dir(root())
         .stderr(Stdio::piped())
+        .process_group(0)
         .spawn()
         .expect("run-stack.sh");
     std::thread::sleep(Duration::from_millis(1500));
-    let kill = Command::new("kill").args(["-INT", &launcher.id().to_string()]).status().expect("kill");
+    // The launcher leads its own group, so its PID is the group's id.
+    let target = if whole_group { format!("-{}", launcher.id()) } else { launcher.id().to_string() };
+    let kill = Command::new("kill").args(["-INT", "--", &target]).status().expect("kill");
     assert!(kill.success());
     let start = Instant::now();
     let status = loop {
