@@ -1,0 +1,176 @@
+//! The raw chain's clock and stopwatch.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+use plant_proc::stats::{RunStats, Timing};
+use serde::Serialize;
+use wire::bus::handshake::{Expected, await_stack};
+use wire::bus::message::{Command, FLAG_END_OF_RUN, StateSample};
+use wire::bus::port::{COMMAND, MEASUREMENT};
+use wire::bus::{Bus, Domain, Inlet, Outlet, os};
+use wire::cli::Failure;
+
+use crate::Pace;
+
+#[derive(Debug, Args)]
+pub struct SourceArgs {
+    /// Ticks per second.
+    #[arg(long, default_value_t = 1000)]
+    rate: u32,
+    /// Seconds to run.
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+    #[arg(long, value_enum, default_value_t = Pace::Wall)]
+    pace: Pace,
+    /// SCHED_FIFO and mlockall, where permitted.
+    #[arg(long)]
+    rt: bool,
+    /// Summary file (JSON).
+    #[arg(long)]
+    summary: Option<PathBuf>,
+}
+
+/// What `--summary` holds: plant-proc's timing block and miss counts.
+#[derive(Serialize)]
+struct Summary {
+    mode: &'static str,
+    rate_hz: u32,
+    ticks: u64,
+    deadline_misses: u64,
+    late_commands: u64,
+    timing: Timing,
+}
+
+struct Ends {
+    samples: Outlet<StateSample>,
+    commands: Inlet<Command>,
+}
+
+pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), Failure> {
+    if args.rate == 0 || !(args.duration.is_finite() && args.duration > 0.0) {
+        return Err(Failure::input(format!(
+            "--rate {} --duration {}: both must be positive",
+            args.rate, args.duration
+        )));
+    }
+    let ticks = (args.duration * f64::from(args.rate)).round() as u64;
+    let bus = Bus::join(domain, "raw-source").map_err(Failure::failed)?;
+    let ends = Ends {
+        commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
+        samples: bus.outlet(MEASUREMENT).map_err(Failure::failed)?,
+    };
+    await_stack(&bus, Expected { extra_measurement_subscribers: 0 }, startup).map_err(Failure::failed)?;
+    os::minimize_timer_slack();
+    if args.rt {
+        let r = os::try_realtime(80);
+        eprintln!("raw-chain: --rt: SCHED_FIFO {:?}, mlockall {:?}", r.fifo, r.locked);
+    }
+    let mut stats = RunStats::new(2, 1, 0);
+    let started = os::monotonic_ns();
+    let (misses, late) = match args.pace {
+        Pace::Wall => wall(&ends, &mut stats, args.rate, ticks)?,
+        Pace::Lockstep => lockstep(&ends, &mut stats, ticks, startup)?,
+    };
+    let mut end = StateSample::new(ticks, 0, &[0.0; 2], &[0.0; 2]);
+    end.flags = FLAG_END_OF_RUN;
+    ends.samples.publish(end).map_err(Failure::failed)?;
+    let wall_s = (os::monotonic_ns() - started) as f64 * 1e-9;
+    let summary = Summary {
+        mode: match args.pace {
+            Pace::Wall => "raw-wall",
+            Pace::Lockstep => "raw-lockstep",
+        },
+        rate_hz: args.rate,
+        ticks,
+        deadline_misses: misses,
+        late_commands: late,
+        timing: stats.timing(os::usage(), wall_s),
+    };
+    eprintln!(
+        "raw-chain: {ticks} ticks in {wall_s:.2} s ({:.0} ticks/s); latency p50 {:.1} us, p99 {:.1} us; {misses} misses",
+        ticks as f64 / wall_s,
+        summary.timing.loop_latency.p50_us,
+        summary.timing.loop_latency.p99_us
+    );
+    if let Some(path) = &args.summary {
+        let text = serde_json::to_string_pretty(&summary).map_err(Failure::failed)?;
+        std::fs::write(path, text).map_err(|e| Failure::input(format!("--summary {}: {e}", path.display())))?;
+    }
+    Ok(())
+}
+
+/// A sample of tick `k`, stamped as it is published.
+fn publish(ends: &Ends, k: u64) -> Result<(), Failure> {
+    let mut s = StateSample::new(k, k, &[0.0; 2], &[0.0; 2]);
+    s.stamps.plant_publish_ns = os::monotonic_ns();
+    ends.samples.publish(s).map(|_| ()).map_err(Failure::failed)
+}
+
+/// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
+fn wall(ends: &Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
+    let period = 1_000_000_000 / u64::from(rate);
+    let t0 = os::monotonic_ns() + period;
+    let (mut misses, mut late) = (0, 0);
+    sleep_until(t0)?;
+    publish(ends, 0)?;
+    for k in 0..ticks {
+        let deadline = t0 + (k + 1) * period;
+        sleep_until(deadline)?;
+        let woke = os::monotonic_ns();
+        stats.woke(woke.saturating_sub(deadline));
+        let mut on_time = false;
+        ends.commands
+            .drain(|c: &Command| {
+                let arrival = c.stamps.command_publish_ns.min(woke);
+                let is_late = arrival >= t0 + (c.seq + 1) * period;
+                late += u64::from(is_late);
+                stats.command(c.seq, arrival.saturating_sub(c.stamps.plant_publish_ns), is_late);
+                on_time |= c.seq == k && !is_late;
+            })
+            .map_err(Failure::failed)?;
+        misses += u64::from(!on_time);
+        if k + 1 < ticks {
+            publish(ends, k + 1)?;
+        }
+    }
+    Ok((misses, late))
+}
+
+/// The next sample as soon as the command of this one is back.
+fn lockstep(ends: &Ends, stats: &mut RunStats, ticks: u64, silence: Duration) -> Result<(u64, u64), Failure> {
+    for k in 0..ticks {
+        publish(ends, k)?;
+        let mut back = false;
+        while !back {
+            if os::termination_requested() {
+                return Err(Failure::failed("terminated by a signal"));
+            }
+            if !ends.commands.wait(silence).map_err(Failure::failed)? {
+                return Err(Failure::failed(format!("no command for tick {k} within {:.1} s", silence.as_secs_f64())));
+            }
+            ends.commands
+                .drain(|c: &Command| {
+                    if c.seq == k {
+                        back = true;
+                        stats.command(k, c.stamps.command_publish_ns.saturating_sub(c.stamps.plant_publish_ns), false);
+                    }
+                })
+                .map_err(Failure::failed)?;
+        }
+    }
+    Ok((0, 0))
+}
+
+fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
+    while !os::sleep_until_ns(deadline_ns) {
+        if os::termination_requested() {
+            return Err(Failure::failed("terminated by a signal"));
+        }
+    }
+    if os::termination_requested() {
+        return Err(Failure::failed("terminated by a signal"));
+    }
+    Ok(())
+}

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Tables of scripts/bench-latency.sh: medians over repeats of the raw chain
+and the stack at each rate, their ratio, and lockstep throughput; also
+DIR/results.json.
+
+    latency-table.py DIR RATES REPEATS SETTING
+"""
+import json
+import re
+import statistics
+import sys
+
+out, rates, repeats, setting = sys.argv[1], [int(r) for r in sys.argv[2].split(",")], int(sys.argv[3]), sys.argv[4]
+KEYS = ["p50_us", "p99_us", "p999_us", "max_us"]
+CPU = re.compile(r"^(\S+): end of run: .* cpu ([0-9.]+) s over ([0-9.]+) s")
+
+
+def relay_cpu(path):
+    """{program: share of one core, %} from the closing lines in a log."""
+    found = {}
+    for line in open(path, errors="replace"):
+        m = CPU.match(line.strip())
+        if m:
+            found[m.group(1)] = 100 * float(m.group(2)) / max(float(m.group(3)), 1e-9)
+    return found
+
+
+def figures(kind, rate, i):
+    name = f"{out}/{kind}-{rate}-{i}"
+    s = json.load(open(f"{name}.json"))
+    lat, t = s["timing"]["loop_latency"], s["timing"]
+    if kind == "raw":
+        ticks, misses = s["ticks"], s["deadline_misses"]
+        cpu = {**relay_cpu(f"{name}.forward.log"), **relay_cpu(f"{name}.answer.log")}
+        cpu["raw-source"] = 100 * t["usage"]["cpu_s"] / t["wall_s"]
+    else:
+        ticks, misses = s["outcome"]["ticks"], s["outcome"]["deadline_misses"]
+        cpu = relay_cpu(f"{name}.log")
+        cpu["plant-proc"] = 100 * t["usage"]["cpu_s"] / t["wall_s"]
+    row = {k: lat[k] for k in KEYS}
+    row["miss_pct"] = 100 * misses / max(ticks, 1)
+    row["cpu_pct"] = cpu
+    return row
+
+
+def median_row(rows):
+    m = {k: statistics.median(r[k] for r in rows) for k in KEYS + ["miss_pct"]}
+    programs = sorted({p for r in rows for p in r["cpu_pct"]})
+    m["cpu_pct"] = {p: statistics.median(r["cpu_pct"].get(p, 0.0) for r in rows) for p in programs}
+    return m
+
+
+results = {"setting": setting, "repeats": repeats, "rates": {}, "lockstep_ticks_per_s": {}}
+print(f"\nloop-closure latency, medians over {repeats} runs ({setting}); misses in % of ticks; CPU in % of one core")
+print(f"{'rate':>6} {'':6} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7}  CPU per process")
+for rate in rates:
+    entry = {}
+    for kind in ["raw", "stack"]:
+        entry[kind] = median_row([figures(kind, rate, i) for i in range(1, repeats + 1)])
+        e = entry[kind]
+        cpu = ", ".join(f"{p} {v:.1f}" for p, v in e["cpu_pct"].items())
+        print(f"{rate:>6} {kind:6} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f} {e['miss_pct']:7.2f}  {cpu}")
+    entry["ratio"] = {k: entry["stack"][k] / entry["raw"][k] for k in KEYS}
+    r = entry["ratio"]
+    print(f"{rate:>6} {'ratio':6} {r['p50_us']:8.2f} {r['p99_us']:8.2f} {r['p999_us']:9.2f} {r['max_us']:8.2f}")
+    results["rates"][rate] = entry
+for kind in ["raw", "stack"]:
+    ok = [r for r in rates if results["rates"][r][kind]["miss_pct"] < 1.0]
+    best = max(ok) if ok else None
+    results[f"highest_rate_under_1pct_misses_{kind}"] = best
+    print(f"highest rate with under 1% misses, {kind}: {best if best else 'none of ' + str(rates)} Hz")
+
+print("\nlockstep throughput (ticks per second; median and all runs):")
+for kind, label in [("raw", "raw chain"), ("stack", "stack"), ("recorder", "stack with the recorder")]:
+    rates_seen = []
+    for i in (1, 2, 3):
+        s = json.load(open(f"{out}/lockstep-{kind}-{i}.json"))
+        ticks = s["ticks"] if kind == "raw" else s["outcome"]["ticks"]
+        rates_seen.append(ticks / s["timing"]["wall_s"])
+    results["lockstep_ticks_per_s"][kind] = {"median": statistics.median(rates_seen), "runs": rates_seen}
+    print(f"  {label:24} {statistics.median(rates_seen):8.0f}   ({', '.join(f'{v:.0f}' for v in rates_seen)})")
+json.dump(results, open(f"{out}/results.json", "w"), indent=2)
+print(f"\nwrote {out}/results.json")
