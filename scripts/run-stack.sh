@@ -10,7 +10,7 @@
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
 #       [--velocity-noise-power P] [--noise-sample-time S] [--seed N] \
 #       [--domain D] [--summary FILE] [--window-start S] [--trace FILE] [--velocity sensor|difference] \
-#       [--saturation U] [--label TEXT] [--rt] \
+#       [--saturation U] [--label TEXT] [--rt] [--cpu CPUS] \
 #       [--record save:FILE.rrd|connect[:URL]|spawn|none]
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
@@ -23,7 +23,7 @@ die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
-velocity=sensor saturation= label= rt= record=none
+velocity=sensor saturation= label= rt= cpu= record=none
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -45,6 +45,7 @@ while [ $# -gt 0 ]; do
         --saturation) saturation=$2; shift 2;;
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
+        --cpu) cpu=$2; shift 2;;
         --record) record=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
@@ -53,6 +54,9 @@ done
 for v in plant controller mode rate duration initial; do
     [ -n "${!v}" ] || die "--$v is required (see --help)"
 done
+case "$cpu" in
+    *[!0-9,-]*) die "--cpu $cpu: a CPU list for taskset -c (0, 1, 0-1)";;
+esac
 case "$domain" in
     *[!A-Za-z0-9-]*|-*|"") die "--domain \"$domain\": use letters, digits and '-' (no '/', '.', '_')";;
 esac
@@ -85,9 +89,11 @@ on_signal() { echo "run-stack: interrupted: stopping the set" >&2; interrupted=1
 interrupted=0
 trap on_signal INT TERM
 
+place=()
+[ -z "$cpu" ] || place=(taskset -c "$cpu")
 start() { # name, command...
     local name=$1; shift
-    "$@" &
+    "${place[@]}" "$@" &
     pid_of[$name]=$!
     names+=("$name")
 }

@@ -111,3 +111,13 @@ fn flags_of_plant_proc_are_checked_one_line_each() {
         assert!(stderr.contains(expected) && stderr.lines().count() == 1, "{flag} {value}: {stderr}");
     }
 }
+
+#[test]
+fn launcher_cpu_list_is_checked() {
+    for cpus in ["x", "0;1", "$(id)"] {
+        let out = launcher_refusing(&["--cpu", cpus]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--cpu {cpus}: {stderr}");
+        assert!(stderr.starts_with(&format!("run-stack: --cpu {cpus}")) && stderr.lines().count() == 1, "{stderr}");
+    }
+}
