@@ -16,6 +16,9 @@
 //! * `critical_delays`: [`critical_delays`] on the DIP closed loop up to 1 s.
 //! * `mode_unstable_roots`: [`ModalEquation::unstable_roots`] of one mode, the
 //!   unit cost of one stability-chart grid point.
+//! * `noise_covariance`: [`covariance`], the steady-state RMS of the DIP
+//!   under the paper's PDP at 1 kHz (the frequency integral of H S Hᴴ, with
+//!   its stability check), the noise benchmark's prediction.
 //!
 //! Every group prints the sizes of the problems it times (and, for the
 //! spectrum computations, the collocation sizes the engine chose) before the
@@ -30,6 +33,7 @@ use designer::closed_loop::DelayedSecondOrder;
 use designer::critical::critical_delays;
 use designer::lyapunov::{self, lyap};
 use designer::mode::ModalEquation;
+use designer::noise::{Feedback, SensorNoise, covariance};
 use designer::spectrum::{Dde, SpectrumOptions, collocation, rightmost};
 use designer::sweep::{SweepOptions, tau_sweep};
 use nalgebra::DMatrix;
@@ -130,7 +134,8 @@ fn random_stable(n: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
 }
 
 /// The benchmark groups of this file.
-const GROUPS: [&str; 6] = ["fig6_sweep", "chain50_spectrum", "care", "lyap", "critical_delays", "mode_unstable_roots"];
+const GROUPS: [&str; 7] =
+    ["fig6_sweep", "chain50_spectrum", "care", "lyap", "critical_delays", "mode_unstable_roots", "noise_covariance"];
 
 /// Whether the command line's filter can select benchmarks of `group`, so
 /// that a filtered run skips the (sometimes slow) one-shot set-up and
@@ -527,5 +532,40 @@ fn mode_roots(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, fig6_sweep, chain50_spectrum, riccati, lyapunov_bench, critical, mode_roots);
+/// Group 7, the noise benchmark's prediction: the DIP under the paper's PDP
+/// design (Eq. 64 gains, tau = 0.14 s) at 1 kHz, sensor noise of power 1e-9.
+fn noise_prediction(c: &mut Criterion) {
+    if !selected("noise_covariance") {
+        return;
+    }
+    // Eq. (55) as printed, under u = -(Kp + Kdp) q + Kdp q(t - tau) (Eq. 28).
+    let plant = models::LinearPlant {
+        mass: DMatrix::identity(2, 2),
+        damping: DMatrix::zeros(2, 2),
+        stiffness: k_tilde(),
+        input: b_tilde(),
+    };
+    let (kp, kdp) = (nalgebra::dmatrix![41.0562, -32.4579], nalgebra::dmatrix![13.4, -22.5]);
+    let feedback = Feedback::pdp(&(&kp + &kdp), &(-kdp), 0.14);
+    let noise = SensorNoise { position_power: 1e-9, velocity_power: 1e-9, sample_time_s: 1e-3 };
+    let rms = covariance(&plant, &feedback, &noise, 0.5e-3).expect("a stable loop").position_rms();
+    println!("[noise_covariance] DIP (Eq. 55), PDP (paper), 1 kHz, P = 1e-9: theta rms {rms:?}");
+    let mut group = c.benchmark_group("noise_covariance");
+    group.sample_size(20).measurement_time(Duration::from_secs(5));
+    group.bench_function("dip_pdp_paper_1khz", |b| {
+        b.iter(|| covariance(black_box(&plant), &feedback, &noise, 0.5e-3).expect("a stable loop"));
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    fig6_sweep,
+    chain50_spectrum,
+    riccati,
+    lyapunov_bench,
+    critical,
+    mode_roots,
+    noise_prediction
+);
 criterion_main!(benches);
