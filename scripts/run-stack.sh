@@ -11,6 +11,7 @@
 #       [--velocity-noise-power P] [--noise-sample-time S] [--seed N] \
 #       [--domain D] [--summary FILE] [--window-start S] [--trace FILE] [--velocity sensor|difference] \
 #       [--saturation U] [--label TEXT] [--rt] [--cpu CPUS] \
+#       [--watchdog TICKS] [--safe-state zero|hold] [--after-trip resume|stay] \
 #       [--record save:FILE.rrd|connect[:URL]|spawn|none]
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
@@ -24,6 +25,7 @@ die() { echo "run-stack: $*" >&2; exit 2; }
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
 velocity=sensor saturation= label= rt= cpu= record=none
+watchdog=() # plant-proc's watchdog flags, passed through
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -46,6 +48,7 @@ while [ $# -gt 0 ]; do
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --cpu) cpu=$2; shift 2;;
+        --watchdog|--safe-state|--after-trip) watchdog+=("$1=$2"); shift 2;;
         --record) record=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
@@ -113,7 +116,7 @@ start noise "$PDP_BIN/noise-proc" --position-noise-power "$noise" --velocity-noi
     --sample-time "$sample_time" --seed "$seed" "${common[@]}"
 start plant "$PDP_BIN/plant-proc" --plant "$plant" --rate "$rate" --duration "$duration" --mode "$mode" \
     --initial="$initial" ${summary:+--summary "$summary"} ${window:+--window-start "$window"} ${trace:+--trace "$trace"} \
-    ${label:+--label "$label"} $rt $wait_rec "${common[@]}"
+    ${label:+--label "$label"} $rt $wait_rec "${watchdog[@]}" "${common[@]}"
 pids=; for n in "${names[@]}"; do pids+="${pids:+, }$n ${pid_of[$n]}"; done
 echo "run-stack: domain $domain: $pids" >&2
 

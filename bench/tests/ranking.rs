@@ -52,6 +52,9 @@ fn result(s: &Study, k: usize, level: f64, seed: u64, rms: f64) -> RunResult {
             late_commands: 0,
             sequence_gaps: 0,
             rejected_commands: 0,
+            watchdog_trips: 0,
+            safe_ticks: 0,
+            first_trip_tick: None,
         },
         timing: Timing { loop_latency: p.clone(), wake_lateness: p, usage: Default::default(), wall_s: 1.0 },
     };

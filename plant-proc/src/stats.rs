@@ -22,6 +22,9 @@ pub struct RunStats {
     late_commands: u64,
     sequence_gaps: u64,
     rejected_commands: u64,
+    watchdog_trips: u64,
+    safe_ticks: u64,
+    first_trip_tick: Option<u64>,
     last_seq: Option<u64>,
     latency: Histogram<u64>,
     lateness: Histogram<u64>,
@@ -78,6 +81,15 @@ pub struct Outcome {
     pub sequence_gaps: u64,
     /// Commands refused (wrong size, not finite): faults.
     pub rejected_commands: u64,
+    /// Times the watchdog put the plant in its safe state.
+    #[serde(default)]
+    pub watchdog_trips: u64,
+    /// Ticks run in the safe state.
+    #[serde(default)]
+    pub safe_ticks: u64,
+    /// The tick of the first trip, if any.
+    #[serde(default)]
+    pub first_trip_tick: Option<u64>,
 }
 
 /// The measured part of the summary.
@@ -110,6 +122,9 @@ impl RunStats {
             late_commands: 0,
             sequence_gaps: 0,
             rejected_commands: 0,
+            watchdog_trips: 0,
+            safe_ticks: 0,
+            first_trip_tick: None,
             last_seq: None,
             latency: histogram(),
             lateness: histogram(),
@@ -149,6 +164,17 @@ impl RunStats {
         self.rejected_commands += 1;
     }
 
+    /// The watchdog tripped at tick `tick`.
+    pub fn tripped(&mut self, tick: u64) {
+        self.watchdog_trips += 1;
+        self.first_trip_tick.get_or_insert(tick);
+    }
+
+    /// A tick ran in the safe state.
+    pub fn safe_tick(&mut self) {
+        self.safe_ticks += 1;
+    }
+
     /// The command for a tick had not arrived by its deadline.
     pub fn missed(&mut self) {
         self.deadline_misses += 1;
@@ -182,6 +208,9 @@ impl RunStats {
             late_commands: self.late_commands,
             sequence_gaps: self.sequence_gaps,
             rejected_commands: self.rejected_commands,
+            watchdog_trips: self.watchdog_trips,
+            safe_ticks: self.safe_ticks,
+            first_trip_tick: self.first_trip_tick,
         }
     }
 

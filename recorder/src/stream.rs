@@ -162,6 +162,16 @@ impl Recorder {
                 self.rec.log(scene::MISSES, &Scalars::single(self.counts.misses as f64))?;
                 Ok(false)
             }
+            Some(EventKind::WatchdogTrip) => {
+                let text = format!("watchdog: safe state from tick {} (commands missing)", e.seq);
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::ERROR, text)?;
+                Ok(false)
+            }
+            Some(EventKind::WatchdogResume) => {
+                let text = format!("watchdog: commands apply again from tick {}", e.seq);
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::INFO, text)?;
+                Ok(false)
+            }
             Some(EventKind::EndOfRun) => {
                 self.note(e.seq, e.sim_time_ns, TextLogLevel::INFO, format!("run end after {} ticks", e.seq))?;
                 Ok(true)

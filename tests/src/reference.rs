@@ -34,6 +34,23 @@ pub struct Scenario {
     pub velocity_noise_power: f64,
 }
 
+impl Scenario {
+    /// The paper's pendulum under its PDP design at 1 kHz for `duration` s
+    /// from (0.05, 0.05), without noise.
+    pub fn pendulum_pdp(duration: f64) -> Self {
+        Self {
+            plant: "plants/dip-cart.toml",
+            controller: "controllers/dip-cart-pdp-paper.toml",
+            rate: 1000,
+            duration,
+            initial: vec![0.05, 0.05],
+            noise_power: 0.0,
+            seed: 1,
+            velocity_noise_power: 0.0,
+        }
+    }
+}
+
 /// The workspace root.
 pub fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))

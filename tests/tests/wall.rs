@@ -8,16 +8,7 @@ use stack_tests::stack::run_stack;
 
 #[test]
 fn wall_mode_stabilizes_and_accounts_for_every_tick() {
-    let s = Scenario {
-        plant: "plants/dip-cart.toml",
-        controller: "controllers/dip-cart-pdp-paper.toml",
-        rate: 1000,
-        duration: 3.0,
-        initial: vec![0.05, 0.05],
-        noise_power: 0.0,
-        seed: 1,
-        velocity_noise_power: 0.0,
-    };
+    let s = Scenario::pendulum_pdp(3.0);
     let run = run_stack(&s, "wall", &[]);
     assert!(run.output.status.success(), "{}", run.stderr());
     let summary = run.summary.as_ref().expect("summary");

@@ -137,6 +137,10 @@ pub enum EventKind {
     DeadlineMiss = 1,
     /// The run ended after tick `seq`.
     EndOfRun = 2,
+    /// The watchdog put the plant in its safe state at tick `seq`.
+    WatchdogTrip = 3,
+    /// Commands apply again from tick `seq` after a trip.
+    WatchdogResume = 4,
 }
 
 /// A plant event.
@@ -167,6 +171,8 @@ impl PlantEvent {
         match self.kind {
             1 => Some(EventKind::DeadlineMiss),
             2 => Some(EventKind::EndOfRun),
+            3 => Some(EventKind::WatchdogTrip),
+            4 => Some(EventKind::WatchdogResume),
             _ => None,
         }
     }

@@ -19,6 +19,24 @@ pub enum Mode {
     Lockstep,
 }
 
+/// `--safe-state`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Safe {
+    /// Zero input.
+    Zero,
+    /// Hold the last input.
+    Hold,
+}
+
+/// `--after-trip`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum After {
+    /// Apply the commands again.
+    Resume,
+    /// Stay safe to the end of the run.
+    Stay,
+}
+
 /// The plant simulator and clock master of a stack.
 #[derive(Debug, clap::Parser)]
 #[command(version)]
@@ -59,6 +77,16 @@ pub struct Args {
     /// Wait for a recorder to subscribe before tick 0.
     #[arg(long)]
     pub wait_for_recorder: bool,
+    /// Wall mode: enter the safe state after this many consecutive ticks
+    /// without an on-time command (0: no watchdog).
+    #[arg(long, value_name = "TICKS", default_value_t = 20)]
+    pub watchdog: u64,
+    /// What the safe state applies.
+    #[arg(long, value_enum, default_value_t = Safe::Zero)]
+    pub safe_state: Safe,
+    /// After a trip, once on-time commands return.
+    #[arg(long, value_enum, default_value_t = After::Resume)]
+    pub after_trip: After,
     #[command(flatten)]
     pub bus: BusArgs,
 }

@@ -51,7 +51,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let start = Instant::now();
     let result = match args.mode {
         Mode::Lockstep => lockstep::run(&ports, &mut run, setup.ticks, silence.running),
-        Mode::Wall => wall::run(&ports, &mut run, setup.ticks, args.rt),
+        Mode::Wall => wall::run(&ports, &mut run, setup.ticks, &wall::Options::of(args)),
     };
     let wall_s = start.elapsed().as_secs_f64();
     // Announce the end whatever happened, so the other processes exit.

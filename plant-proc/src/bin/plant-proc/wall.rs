@@ -9,14 +9,46 @@ use std::collections::VecDeque;
 
 use plant_proc::run::Run;
 use plant_proc::sim::Switch;
+use plant_proc::watchdog::{AfterTrip, SafeState, Transition, Watchdog};
 use wire::bus::message::{Command, EventKind};
 use wire::bus::os;
 use wire::cli::Failure;
 
+use crate::args::{After, Args, Safe};
 use crate::ports::Ports;
 
+/// What the wall loop does besides keeping time.
+pub struct Options {
+    /// Try SCHED_FIFO and mlockall.
+    pub rt: bool,
+    /// Trips after this many consecutive misses (0: never).
+    pub watchdog: u64,
+    /// Applied while safe.
+    pub safe: SafeState,
+    /// After a trip.
+    pub after: AfterTrip,
+}
+
+impl Options {
+    pub fn of(args: &Args) -> Self {
+        Self {
+            rt: args.rt,
+            watchdog: args.watchdog,
+            safe: match args.safe_state {
+                Safe::Zero => SafeState::Zero,
+                Safe::Hold => SafeState::Hold,
+            },
+            after: match args.after_trip {
+                After::Resume => AfterTrip::Resume,
+                After::Stay => AfterTrip::Stay,
+            },
+        }
+    }
+}
+
 /// Runs `ticks` ticks on the wall clock.
-pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Failure> {
+pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Result<(), Failure> {
+    let rt = options.rt;
     if !os::minimize_timer_slack() {
         eprintln!("plant-proc: could not set the timer slack to 1 ns; wake-ups will be ~50 us late");
     }
@@ -36,6 +68,8 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Fai
     // this tick's switches: preallocated, so the loop does not allocate.
     let mut pending: VecDeque<(u64, Command)> = VecDeque::with_capacity(256);
     let mut switches: Vec<Switch> = Vec::with_capacity(256);
+    let mut watchdog = Watchdog::new(options.watchdog, options.after);
+    let zero = [0.0; wire::bus::message::MAX_INPUTS];
     let t0 = os::monotonic_ns() + period;
     sleep_until(t0)?;
     ports.publish_measurement(run).map_err(Failure::failed)?;
@@ -73,6 +107,21 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, rt: bool) -> Result<(), Fai
         if !on_time {
             run.stats_mut().missed();
             ports.event(run, EventKind::DeadlineMiss, k).map_err(Failure::failed)?;
+        }
+        match watchdog.observe(on_time) {
+            Transition::Tripped => {
+                run.stats_mut().tripped(k);
+                ports.event(run, EventKind::WatchdogTrip, k).map_err(Failure::failed)?;
+            }
+            Transition::Resumed => ports.event(run, EventKind::WatchdogResume, k).map_err(Failure::failed)?,
+            Transition::Steady => {}
+        }
+        if watchdog.is_safe() {
+            run.stats_mut().safe_tick();
+            switches.clear();
+            if options.safe == SafeState::Zero {
+                switches.push(Switch::new(0, &zero[..m]));
+            }
         }
         run.close_tick(&switches);
         if k + 1 < ticks {
