@@ -100,6 +100,8 @@ pub struct Cell {
     pub misses_median: f64,
     /// Sum of deadline misses over the runs.
     pub misses_total: u64,
+    /// Watchdog trips over the runs (the plant's safe state).
+    pub watchdog_trips: u64,
     /// Median over runs of the loop latency p50 and p99, µs.
     pub latency_p50_us: f64,
     /// See `latency_p50_us`.
@@ -176,6 +178,7 @@ fn cell(contender: usize, level: f64, runs: &[&RunResult], prediction: &UnitPred
         predicted_input_rms,
         misses_median: timing(&|r| r.summary.outcome.deadline_misses as f64),
         misses_total: runs.iter().map(|r| r.summary.outcome.deadline_misses).sum(),
+        watchdog_trips: runs.iter().map(|r| r.summary.outcome.watchdog_trips).sum(),
         latency_p50_us: timing(&|r| r.summary.timing.loop_latency.p50_us),
         latency_p99_us: timing(&|r| r.summary.timing.loop_latency.p99_us),
     }

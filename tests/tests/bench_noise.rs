@@ -47,6 +47,10 @@ fn a_small_study_writes_its_report_and_resumes() {
     }
     let results = json(&out.join("results.json"));
     assert_eq!(results["runs_done"], 8);
+    let csv = std::fs::read_to_string(out.join("results.csv")).expect("results.csv");
+    let widths: Vec<usize> = csv.lines().map(|l| l.split(',').count()).collect();
+    assert_eq!(widths.len(), 9, "a header and one row per run");
+    assert!(widths.iter().all(|w| *w == widths[0]), "every row as wide as the header: {widths:?}");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Seeds: 1, 2.") && report.contains("most robust"), "{report}");
 

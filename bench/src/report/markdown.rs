@@ -177,14 +177,15 @@ fn timing_table(md: &mut String, inputs: &Inputs) {
     for c in &inputs.analysis.cells {
         let _ = writeln!(
             md,
-            "| {:e} | {} | {} | {:.1} | {:.1} | {}, {} |",
+            "| {:e} | {} | {} | {:.1} | {:.1} | {}, {} | {} |",
             c.level,
             inputs.study.contenders[c.contender].label,
             c.runs,
             c.latency_p50_us,
             c.latency_p99_us,
             c.misses_median,
-            c.misses_total
+            c.misses_total,
+            c.watchdog_trips
         );
     }
     let _ = writeln!(md);

@@ -99,10 +99,10 @@ pub(super) fn csv(inputs: &Inputs) -> String {
     header.extend(names.iter().map(|n| format!("{n}_rms_predicted")));
     header.extend((0..inputs_n).map(|j| format!("u{j}_rms_predicted")));
     header.extend(
-        ["deadline_misses", "late_commands", "sequence_gaps", "latency_p50_us", "latency_p99_us", "latency_p999_us"]
+        ["deadline_misses", "late_commands", "sequence_gaps", "watchdog_trips", "latency_p50_us", "latency_p99_us"]
             .map(String::from),
     );
-    header.extend(["latency_max_us", "wake_p50_us", "wake_p99_us", "wall_s"].map(String::from));
+    header.extend(["latency_p999_us", "latency_max_us", "wake_p50_us", "wake_p99_us", "wall_s"].map(String::from));
     let mut out = header.join(",") + "\n";
     for r in inputs.results {
         let c = &inputs.study.contenders[r.planned.contender];
@@ -121,7 +121,7 @@ pub(super) fn csv(inputs: &Inputs) -> String {
         row.extend(o.coordinates.iter().map(|c| format!("{:e}", c.rms)));
         row.extend(o.input_rms.iter().map(|v| format!("{v:e}")));
         row.extend(pq.iter().chain(&pu).map(|v| format!("{v:e}")));
-        row.extend([o.deadline_misses, o.late_commands, o.sequence_gaps].map(|v| v.to_string()));
+        row.extend([o.deadline_misses, o.late_commands, o.sequence_gaps, o.watchdog_trips].map(|v| v.to_string()));
         let (l, w) = (&t.loop_latency, &t.wake_lateness);
         row.extend([l.p50_us, l.p99_us, l.p999_us, l.max_us, w.p50_us, w.p99_us, t.wall_s].map(|v| v.to_string()));
         out += &(row.join(",") + "\n");
