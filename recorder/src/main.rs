@@ -19,6 +19,9 @@ use wire::bus::{Bus, os};
 use wire::cli::{Failure, finish};
 use wire::{ControllerFile, PlantFile};
 
+/// How long to wait, after the end-of-run event, for the last sensor sample.
+const LAST_SAMPLE_GRACE: Duration = Duration::from_millis(500);
+
 /// The default address of a viewer's gRPC endpoint.
 const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
@@ -100,10 +103,11 @@ fn run(args: &Args) -> Result<(), Failure> {
     let measurements = bus.inlet(MEASUREMENT, MAX_BUFFER).map_err(Failure::failed)?;
     let mut last_data = Instant::now();
     let mut result = Ok(());
-    // One drain of every inlet into the recording: whether the run ended,
-    // and how many samples came.
-    let drain = |r: &mut Recorder| -> Result<(bool, usize), Failure> {
+    // One drain of every inlet into the recording: whether the end-of-run
+    // event came, whether the last sensor sample came, and how many samples.
+    let drain = |r: &mut Recorder| -> Result<(bool, bool, usize), Failure> {
         let mut end = false;
+        let mut sensor_end = false;
         let mut failure = None;
         let mut got = 0;
         let mut keep = |res: rerun::RecordingStreamResult<()>| {
@@ -118,20 +122,35 @@ fn run(args: &Args) -> Result<(), Failure> {
             })
             .map_err(Failure::failed)?;
         // Sensor before measurement: see `Recorder::sensor`.
-        got += sensors.drain(|s: &StateSample| keep(r.sensor(s))).map_err(Failure::failed)?;
+        got += sensors
+            .drain(|s: &StateSample| {
+                sensor_end |= s.is_end_of_run();
+                keep(r.sensor(s));
+            })
+            .map_err(Failure::failed)?;
         got += measurements.drain(|s: &StateSample| keep(r.measurement(s))).map_err(Failure::failed)?;
         got += commands.drain(|c: &Command| keep(r.command(c))).map_err(Failure::failed)?;
         keep(r.send());
         if let Some(e) = failure {
             eprintln!("recorder: rerun: {e} (logging continues)");
         }
-        Ok((end, got))
+        Ok((end, sensor_end, got))
     };
+    // noise-proc forwards the plant's last sample after the plant announced
+    // the end, so that sample can come a drain later: wait for it a moment
+    // (it never comes if noise-proc died).
+    let (mut ended, mut sensor_done) = (None::<Instant>, false);
     loop {
         std::thread::sleep(Duration::from_millis(args.drain_every));
         match drain(&mut recorder) {
-            Ok((true, _)) => break,
-            Ok((false, got)) => {
+            Ok((end, sensor_end, got)) => {
+                if end {
+                    ended.get_or_insert_with(Instant::now);
+                }
+                sensor_done |= sensor_end;
+                if ended.is_some_and(|t| sensor_done || t.elapsed() > LAST_SAMPLE_GRACE) {
+                    break;
+                }
                 if got > 0 {
                     last_data = Instant::now();
                 }
