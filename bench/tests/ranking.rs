@@ -5,7 +5,7 @@
 use bench::analysis::{RunResult, UnitPrediction, analyse, ranking_changes};
 use bench::study::{Contender, Study, Velocity};
 use bench::summary::RunSummary;
-use plant_proc::stats::{CoordinateFigures, Outcome, Percentiles, Timing};
+use plant_proc::stats::RunStats;
 
 fn study(levels: &[f64], seeds: u64) -> Study {
     let c = |id: &str| Contender { id: id.into(), label: id.into(), file: "x.toml".into(), velocity: Velocity::None };
@@ -23,40 +23,28 @@ fn study(levels: &[f64], seeds: u64) -> Study {
     }
 }
 
-/// A run of contender `k` at `level` and `seed` with angle RMS `rms`
-/// (peak 4 rms: a peak of 1 rad or more means the pendulum fell).
+/// A run of contender `k` at `level` and `seed` with angle RMS `rms`: one
+/// tick at `q = rms` through plant-proc's own statistics (so the peak is
+/// `rms` too, and a run at 1 rad or more has a fallen pendulum).
 fn result(s: &Study, k: usize, level: f64, seed: u64, rms: f64) -> RunResult {
     let planned = s
         .runs(std::path::Path::new("x"))
         .into_iter()
         .find(|r| r.contender == k && r.level == level && r.seed == seed)
         .expect("a planned run");
-    let p = Percentiles { count: 1, p50_us: 50.0, p99_us: 90.0, p999_us: 100.0, max_us: 120.0 };
+    let mut stats = RunStats::new(1, 1, 0);
+    stats.tick(0, &[rms], &[rms]);
     let summary = RunSummary {
         label: None,
         plant: "p.toml".into(),
         mode: "lockstep".into(),
         rate_hz: 1000,
-        ticks_planned: 10_000,
+        ticks_planned: 1,
         initial: vec![0.0],
         completed: true,
         error: None,
-        outcome: Outcome {
-            ticks: 10_000,
-            window_s: [2.0, 10.0],
-            window_ticks: 8000,
-            coordinates: vec![CoordinateFigures { name: "theta".into(), rms, peak: 4.0 * rms, last: 0.0 }],
-            input_rms: vec![rms],
-            final_max_abs_q: 0.0,
-            deadline_misses: 0,
-            late_commands: 0,
-            sequence_gaps: 0,
-            rejected_commands: 0,
-            watchdog_trips: 0,
-            safe_ticks: 0,
-            first_trip_tick: None,
-        },
-        timing: Timing { loop_latency: p.clone(), wake_lateness: p, usage: Default::default(), wall_s: 1.0 },
+        outcome: stats.outcome(&["theta".into()], &[rms], [0.0, 0.001]),
+        timing: stats.timing(Default::default(), 1.0),
     };
     RunResult { planned, summary }
 }
@@ -94,7 +82,7 @@ fn a_controller_that_loses_runs_ranks_last_and_the_change_is_reported() {
     let s = study(&[1e-9, 1e-6], 3);
     let mut runs = Vec::new();
     for seed in 1..=3 {
-        // At 1e-9, a is best; at 1e-6, a falls over (peak 4 rad) once.
+        // At 1e-9, a is best; at 1e-6, a falls over (1 rad) once.
         runs.push(result(&s, 0, 1e-9, seed, 1e-4));
         runs.push(result(&s, 1, 1e-9, seed, 3e-4 * (1.0 + 0.01 * seed as f64)));
         runs.push(result(&s, 2, 1e-9, seed, 5e-4));

@@ -13,6 +13,11 @@ use nalgebra::DMatrix;
 
 use crate::spectrum::Dde;
 
+/// A gain as a controller file writes it (an array of rows), as a matrix.
+pub fn gain_matrix(rows: &[Vec<f64>]) -> DMatrix<f64> {
+    DMatrix::from_row_iterator(rows.len(), rows.first().map_or(0, Vec::len), rows.iter().flatten().copied())
+}
+
 /// `M q'' + C q' + K q + K_d q(t - tau) = 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DelayedSecondOrder {

@@ -39,6 +39,7 @@ use models::LinearPlant;
 use nalgebra::{Complex, DMatrix, DVector};
 use wire::ControllerFile;
 
+use crate::closed_loop::gain_matrix as matrix;
 use crate::spectrum::{Dde, SpectrumError, SpectrumOptions, rightmost};
 
 type C64 = Complex<f64>;
@@ -76,7 +77,6 @@ impl Feedback {
     ///
     /// [`NoiseError::NoLaw`] if the file has neither law.
     pub fn of_controller(file: &ControllerFile, differenced: Option<f64>) -> Result<Self, NoiseError> {
-        let matrix = |rows: &Vec<Vec<f64>>| DMatrix::from_row_slice(rows.len(), rows[0].len(), &rows.concat());
         match (&file.pdp, &file.lqr, differenced) {
             (Some(pdp), _, _) => Ok(Self::pdp(&matrix(&pdp.position_gain), &matrix(&pdp.delayed_gain), pdp.tau_s)),
             (None, Some(lqr), None) => Ok(Self::lqr(&matrix(&lqr.state_gain))),

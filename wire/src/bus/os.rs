@@ -27,6 +27,21 @@ pub fn sleep_until_ns(deadline_ns: u64) -> bool {
     rc == 0
 }
 
+/// Sleeps until `deadline_ns` as [`sleep_until_ns`] does, through any
+/// interruption, unless SIGINT or SIGTERM arrived (before the sleep or
+/// during it): then returns false at once. A pacing loop calls it every
+/// tick, so a signal that lands during a tick's work is seen too.
+pub fn pace_until_ns(deadline_ns: u64) -> bool {
+    loop {
+        if termination_requested() {
+            return false;
+        }
+        if sleep_until_ns(deadline_ns) {
+            return true;
+        }
+    }
+}
+
 /// Sets this thread's timer slack to 1 ns (the default, 50 us, would make
 /// every 1 kHz wake-up about 50 us late). Returns whether it took.
 pub fn minimize_timer_slack() -> bool {

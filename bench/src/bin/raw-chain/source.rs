@@ -164,13 +164,5 @@ fn lockstep(ends: &Ends, stats: &mut RunStats, ticks: u64, silence: Duration) ->
 }
 
 fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
-    while !os::sleep_until_ns(deadline_ns) {
-        if os::termination_requested() {
-            return Err(Failure::failed("terminated by a signal"));
-        }
-    }
-    if os::termination_requested() {
-        return Err(Failure::failed("terminated by a signal"));
-    }
-    Ok(())
+    os::pace_until_ns(deadline_ns).then_some(()).ok_or_else(|| Failure::failed("terminated by a signal"))
 }

@@ -1,8 +1,7 @@
 //! `pdp-design roots`: the rightmost roots of any controller file on a plant.
 
-use designer::closed_loop::DelayedSecondOrder;
+use designer::closed_loop::{DelayedSecondOrder, gain_matrix as matrix};
 use designer::spectrum::{SpectrumOptions, rightmost};
-use nalgebra::DMatrix;
 use serde::Serialize;
 use wire::ControllerFile;
 
@@ -27,7 +26,6 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let c = ControllerFile::load(&args.controller)?;
     c.check_fits(&args.controller, loaded.plant.dof(), loaded.plant.inputs())?;
-    let matrix = |rows: &[Vec<f64>]| DMatrix::from_row_iterator(rows.len(), rows[0].len(), rows.concat());
     let (system, law, tau) = match (&c.pdp, &c.lqr) {
         (Some(p), _) => (
             DelayedSecondOrder::pdp(&loaded.linear, &matrix(&p.position_gain), &matrix(&p.delayed_gain), p.tau_s),

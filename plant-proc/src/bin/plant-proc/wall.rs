@@ -134,12 +134,5 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
 /// Sleeps until `deadline_ns`; SIGINT/SIGTERM (during the sleep or the
 /// tick before it) ends the run.
 fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
-    loop {
-        if os::termination_requested() {
-            return Err(Failure::failed("terminated by a signal"));
-        }
-        if os::sleep_until_ns(deadline_ns) {
-            return Ok(());
-        }
-    }
+    os::pace_until_ns(deadline_ns).then_some(()).ok_or_else(|| Failure::failed("terminated by a signal"))
 }
