@@ -9,7 +9,7 @@ use noise_proc::NoiseInjector;
 use wire::bus::args::{BusArgs, seconds};
 use wire::bus::port::{MEASUREMENT, SENSOR};
 use wire::bus::relay::{closing_line, relay};
-use wire::bus::{Bus, os};
+use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 
 /// The sensor-noise injector: i.i.d. Gaussian samples of variance P / Ts,
@@ -58,10 +58,10 @@ fn run(args: &Args) -> Result<(), Failure> {
     let domain = args.bus.domain()?;
     let silence = args.bus.silence()?;
     os::catch_termination();
-    let bus = Bus::join(&domain, "noise").map_err(Failure::failed)?;
+    let bus = Bus::join(&domain, nodes::NOISE).map_err(Failure::failed)?;
     let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
     let output = bus.outlet(SENSOR).map_err(Failure::failed)?;
-    let relayed = relay(&input, &output, silence, |measurement| {
+    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |measurement| {
         let mut sensor = noise.apply(measurement);
         sensor.stamps.noise_publish_ns = os::monotonic_ns();
         Some(sensor)

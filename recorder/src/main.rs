@@ -15,7 +15,8 @@ use rerun::blueprint::Blueprint;
 use wire::bus::args::BusArgs;
 use wire::bus::message::{Command, PlantEvent, StateSample};
 use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
-use wire::bus::{Bus, os};
+use wire::bus::relay::PEER_CHECK;
+use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::{ControllerFile, PlantFile};
 
@@ -95,7 +96,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let mut recorder = Recorder::new(rec, plant.dof(), plant.inputs(), args.rate, mechanism);
 
     os::catch_termination();
-    let bus = Bus::join(&domain, "recorder").map_err(Failure::failed)?;
+    let bus = Bus::join(&domain, nodes::RECORDER).map_err(Failure::failed)?;
     // The measurement last: the plant waits for it, and then the rest exists.
     let events = bus.inlet(EVENTS, MAX_BUFFER).map_err(Failure::failed)?;
     let commands = bus.inlet(COMMAND, MAX_BUFFER).map_err(Failure::failed)?;
@@ -163,7 +164,16 @@ fn run(args: &Args) -> Result<(), Failure> {
         if os::termination_requested() {
             break;
         }
-        let limit = if recorder.counts().measurement.received == 0 { silence.startup } else { silence.running };
+        let received = recorder.counts().measurement.received;
+        if received > 0 && last_data.elapsed() >= PEER_CHECK && !nodes::is_alive(&domain, nodes::PLANT).unwrap_or(true)
+        {
+            result = Err(Failure::failed(format!(
+                "{}: gone without announcing the end of the run (after {received} measurements): closing the recording",
+                nodes::PLANT
+            )));
+            break;
+        }
+        let limit = if received == 0 { silence.startup } else { silence.running };
         if last_data.elapsed() > limit {
             eprintln!("recorder: no data for {:.1} s: stopping", limit.as_secs_f64());
             break;

@@ -9,6 +9,7 @@
 //!   termination signals, resource usage.
 //! - [`handshake`]: the plant's start-up wait for the whole set.
 //! - [`cleanup`]: a domain's files, and removing them after a run.
+//! - [`nodes`]: the processes of a domain, alive or dead.
 //! - [`relay`]: the loop of a process between two topics.
 
 pub mod args;
@@ -16,6 +17,7 @@ pub mod cleanup;
 mod domain;
 pub mod handshake;
 pub mod message;
+pub mod nodes;
 pub mod os;
 pub mod port;
 pub mod relay;

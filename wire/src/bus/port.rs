@@ -14,7 +14,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::message::{Command, PlantEvent, StateSample};
-use super::{BusError, Domain};
+use super::{BusError, Domain, nodes};
 
 /// A stream: a publish-subscribe service and its event service of the same
 /// name.
@@ -58,16 +58,32 @@ pub struct Bus {
 }
 
 impl Bus {
-    /// Joins `domain` as the node `name`. Signals are left to the program
-    /// ([`super::signal`]); dead nodes of the domain are cleaned up.
+    /// Joins `domain` as the node `name` (the program's name, which the
+    /// other processes look for in [`super::nodes`]). Signals are left to
+    /// the program ([`super::os`]).
+    ///
+    /// What dead processes of the domain left behind (a predecessor killed
+    /// with SIGKILL, say) is removed first, by iceoryx2's
+    /// `cleanup-dead-nodes-on-creation` and a second pass for anything that
+    /// was being cleaned at that moment; each one is named on stderr, so a
+    /// restart's clean-up shows.
     pub fn join(domain: &Domain, name: &str) -> Result<Self, BusError> {
         let node_name = NodeName::new(name).map_err(|e| BusError::new("node name", e))?;
+        let dead: Vec<_> = nodes::members(domain)?.into_iter().filter(|m| !m.alive).collect();
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&domain.config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| BusError::new("create node", e))?;
+        if !dead.is_empty() {
+            node.try_cleanup_dead_nodes();
+            let left = nodes::members(domain)?;
+            for member in &dead {
+                let verb = if left.contains(member) { "could not remove" } else { "removed" };
+                eprintln!("{name}: {verb} what {member} left in domain {:?}", domain.name());
+            }
+        }
         Ok(Self { node, domain: domain.clone() })
     }
 

@@ -1,12 +1,24 @@
 //! The loop of a process between two topics (noise-proc, controller-proc):
 //! sleep until the input is notified, turn each waiting sample into an
 //! output, publish it; stop after the end-of-run sample, on SIGINT/SIGTERM,
-//! or when the input falls silent.
+//! when the clock master (plant-proc) is gone, or when the input falls
+//! silent.
+//!
+//! Dead peers: once samples flow, a silence of [`PEER_CHECK`] makes the
+//! relay look for the clock master's process in the domain
+//! ([`super::nodes`]); if it is gone (killed, say), the relay stops with an
+//! error naming it, within about two [`PEER_CHECK`]s. A silent but live
+//! clock (the upstream relay died and may be restarted, or the machine
+//! stalled) is waited for up to [`Silence::running`].
 
 use std::time::{Duration, Instant};
 
 use super::message::StateSample;
-use super::{BusError, Inlet, Outlet, os};
+use super::{Bus, BusError, Inlet, Outlet, nodes, os};
+
+/// How long the input may be silent before the relay checks that the clock
+/// master is still alive (also its wait slice while running).
+pub const PEER_CHECK: Duration = Duration::from_millis(20);
 
 /// How long the input may stay silent.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,8 +50,10 @@ pub struct Relayed {
 }
 
 /// Runs `step` on every sample of `input` and publishes what it returns on
-/// `output` (`step` gets the sample; it stamps its own hop time).
+/// `output` (`step` gets the sample; it stamps its own hop time). `clock`
+/// is the node name of the clock master on `bus`.
 pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
+    (bus, clock): (&Bus, &str),
     input: &Inlet<StateSample>,
     output: &Outlet<O>,
     silence: Silence,
@@ -47,17 +61,18 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
 ) -> Result<Relayed, BusError> {
     let mut done = Relayed { stop: Stop::Terminated, received: 0, published: 0 };
     let mut last = Instant::now();
-    // A bounded wait, so a signal that lands just before the wait is seen.
-    let slice = Duration::from_millis(100);
+    let mut last_seq = 0;
     loop {
         if os::termination_requested() {
             return Ok(done);
         }
-        input.wait(slice)?;
+        // A bounded wait, so a signal that lands just before the wait is seen.
+        input.wait(if done.received == 0 { Duration::from_millis(100) } else { PEER_CHECK })?;
         let mut failure = None;
         let mut end = false;
         let got = input.drain(|sample| {
             done.received += 1;
+            last_seq = sample.seq;
             end |= sample.is_end_of_run();
             if let Some(out) = step(sample) {
                 match output.publish(out) {
@@ -76,6 +91,15 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
         if got > 0 {
             last = Instant::now();
         } else {
+            if done.received > 0 && last.elapsed() >= PEER_CHECK && !nodes::is_alive(bus.domain(), clock)? {
+                return Err(BusError::message(
+                    clock,
+                    format!(
+                        "gone without announcing the end of the run (last sample: tick {last_seq}; no live {clock} in domain {:?})",
+                        bus.domain().name()
+                    ),
+                ));
+            }
             let limit = if done.received == 0 { silence.startup } else { silence.running };
             if last.elapsed() > limit {
                 return Err(BusError::message(

@@ -58,6 +58,9 @@ fn main() -> ExitCode {
     }
 }
 
+/// The node name of `source`, the chain's clock (the relays watch it).
+pub const SOURCE: &str = "raw-source";
+
 fn run(cli: &Cli) -> Result<(), Failure> {
     let domain = cli.bus.domain()?;
     let silence = cli.bus.silence()?;
@@ -69,7 +72,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
             let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
             let output = bus.outlet(SENSOR).map_err(Failure::failed)?;
-            let relayed = relay(&input, &output, silence, |s: &StateSample| {
+            let relayed = relay((&bus, SOURCE), &input, &output, silence, |s: &StateSample| {
                 let mut out = *s;
                 out.stamps.noise_publish_ns = os::monotonic_ns();
                 Some(out)
@@ -82,7 +85,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
             let bus = Bus::join(&domain, "raw-answer").map_err(Failure::failed)?;
             let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
             let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
-            let relayed = relay(&input, &output, silence, |s: &StateSample| {
+            let relayed = relay((&bus, SOURCE), &input, &output, silence, |s: &StateSample| {
                 let mut c = Command::answering(s, &[0.0]);
                 c.stamps.command_publish_ns = os::monotonic_ns();
                 Some(c)

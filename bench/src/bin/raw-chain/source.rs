@@ -56,7 +56,7 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
         )));
     }
     let ticks = (args.duration * f64::from(args.rate)).round() as u64;
-    let bus = Bus::join(domain, "raw-source").map_err(Failure::failed)?;
+    let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
     let ends = Ends {
         commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
         samples: bus.outlet(MEASUREMENT).map_err(Failure::failed)?,
