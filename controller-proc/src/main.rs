@@ -8,9 +8,10 @@ use std::time::Instant;
 use clap::Parser;
 use controller_proc::{Controller, Velocity};
 use wire::bus::args::BusArgs;
+use wire::bus::message::MAX_INPUTS;
 use wire::bus::port::{COMMAND, SENSOR};
 use wire::bus::relay::{closing_line, relay};
-use wire::bus::{Bus, os};
+use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::law::{ControlLaw, DelayRounding};
 use wire::{ControllerFile, PlantFile};
@@ -38,6 +39,10 @@ struct Args {
     /// Saturate every input to [-U, U].
     #[arg(long, value_name = "U")]
     saturation: Option<f64>,
+    /// Fault injection, to exercise the plant's command validation: from
+    /// tick N on, send NaN for every input.
+    #[arg(long, value_name = "N")]
+    fault_nan_from: Option<u64>,
     #[command(flatten)]
     bus: BusArgs,
 }
@@ -55,13 +60,16 @@ fn run(args: &Args) -> Result<(), Failure> {
     let domain = args.bus.domain()?;
     let silence = args.bus.silence()?;
     os::catch_termination();
-    let bus = Bus::join(&domain, "controller").map_err(Failure::failed)?;
+    let bus = Bus::join(&domain, nodes::CONTROLLER).map_err(Failure::failed)?;
     // Input before output: a command publisher tells the plant we listen.
     let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
     let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
     let mut controller = controller;
-    let relayed = relay(&input, &output, silence, |sample| {
+    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |sample| {
         let mut command = controller.step(sample)?;
+        if args.fault_nan_from.is_some_and(|n| sample.seq >= n) {
+            command.u = [f64::NAN; MAX_INPUTS];
+        }
         command.stamps.command_publish_ns = os::monotonic_ns();
         Some(command)
     })

@@ -8,10 +8,12 @@
 //! - [`stats`]: the run summary (steady-state RMS and peaks, latency
 //!   percentiles, deadline misses, sequence gaps, faults).
 //! - [`trace`]: every tick's state and input, for comparison and plotting.
+//! - [`validate`]: commands rejected (non-finite) or clamped (input limit).
 //! - [`watchdog`]: the safe state after too many missed commands.
 
 pub mod run;
 pub mod sim;
 pub mod stats;
 pub mod trace;
+pub mod validate;
 pub mod watchdog;

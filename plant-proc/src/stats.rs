@@ -22,6 +22,7 @@ pub struct RunStats {
     late_commands: u64,
     sequence_gaps: u64,
     rejected_commands: u64,
+    clamped_commands: u64,
     watchdog_trips: u64,
     safe_ticks: u64,
     first_trip_tick: Option<u64>,
@@ -81,6 +82,9 @@ pub struct Outcome {
     pub sequence_gaps: u64,
     /// Commands refused (wrong size, not finite): faults.
     pub rejected_commands: u64,
+    /// Commands clamped to the plant's input limit (`--input-limit`).
+    #[serde(default)]
+    pub clamped_commands: u64,
     /// Times the watchdog put the plant in its safe state.
     #[serde(default)]
     pub watchdog_trips: u64,
@@ -122,6 +126,7 @@ impl RunStats {
             late_commands: 0,
             sequence_gaps: 0,
             rejected_commands: 0,
+            clamped_commands: 0,
             watchdog_trips: 0,
             safe_ticks: 0,
             first_trip_tick: None,
@@ -159,9 +164,16 @@ impl RunStats {
         self.late_commands += u64::from(late);
     }
 
-    /// A command that had to be refused.
-    pub fn rejected(&mut self) {
+    /// A command that had to be refused; returns how many so far.
+    pub fn rejected(&mut self) -> u64 {
         self.rejected_commands += 1;
+        self.rejected_commands
+    }
+
+    /// A command that was clamped to the input limit; returns how many so far.
+    pub fn clamped(&mut self) -> u64 {
+        self.clamped_commands += 1;
+        self.clamped_commands
     }
 
     /// The watchdog tripped at tick `tick`.
@@ -208,6 +220,7 @@ impl RunStats {
             late_commands: self.late_commands,
             sequence_gaps: self.sequence_gaps,
             rejected_commands: self.rejected_commands,
+            clamped_commands: self.clamped_commands,
             watchdog_trips: self.watchdog_trips,
             safe_ticks: self.safe_ticks,
             first_trip_tick: self.first_trip_tick,

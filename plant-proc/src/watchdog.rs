@@ -15,6 +15,16 @@ pub enum SafeState {
     Hold,
 }
 
+impl SafeState {
+    /// For messages: "zero input" or "last input held".
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Zero => "zero input",
+            Self::Hold => "last input held",
+        }
+    }
+}
+
 /// What a trip leads to once on-time commands return.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AfterTrip {

@@ -172,6 +172,16 @@ impl Recorder {
                 self.note(e.seq, e.sim_time_ns, TextLogLevel::INFO, text)?;
                 Ok(false)
             }
+            Some(EventKind::CommandRejected) => {
+                let text = format!("command for tick {} rejected (wrong size or not finite)", e.seq);
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::ERROR, text)?;
+                Ok(false)
+            }
+            Some(EventKind::CommandClamped) => {
+                let text = format!("command for tick {} clamped to the plant's input limit", e.seq);
+                self.note(e.seq, e.sim_time_ns, TextLogLevel::WARN, text)?;
+                Ok(false)
+            }
             Some(EventKind::EndOfRun) => {
                 self.note(e.seq, e.sim_time_ns, TextLogLevel::INFO, format!("run end after {} ticks", e.seq))?;
                 Ok(true)

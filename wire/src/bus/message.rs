@@ -141,6 +141,10 @@ pub enum EventKind {
     WatchdogTrip = 3,
     /// Commands apply again from tick `seq` after a trip.
     WatchdogResume = 4,
+    /// A command for tick `seq` was rejected (wrong size, non-finite value).
+    CommandRejected = 5,
+    /// A command for tick `seq` was clamped to the plant's input limit.
+    CommandClamped = 6,
 }
 
 /// A plant event.
@@ -173,6 +177,8 @@ impl PlantEvent {
             2 => Some(EventKind::EndOfRun),
             3 => Some(EventKind::WatchdogTrip),
             4 => Some(EventKind::WatchdogResume),
+            5 => Some(EventKind::CommandRejected),
+            6 => Some(EventKind::CommandClamped),
             _ => None,
         }
     }

@@ -87,6 +87,10 @@ pub struct Args {
     /// After a trip, once on-time commands return.
     #[arg(long, value_enum, default_value_t = After::Resume)]
     pub after_trip: After,
+    /// Clamp every input of a command to [-U, U] (counted and announced);
+    /// non-finite commands are always rejected.
+    #[arg(long, value_name = "U")]
+    pub input_limit: Option<f64>,
     #[command(flatten)]
     pub bus: BusArgs,
 }
@@ -126,6 +130,11 @@ impl Args {
         }
         if let Some(v) = self.initial.iter().find(|v| !v.is_finite()) {
             return Err(Failure::input(format!("--initial: {v} is not a finite number")));
+        }
+        if let Some(u) = self.input_limit
+            && !(u > 0.0 && u.is_finite())
+        {
+            return Err(Failure::input(format!("--input-limit {u}: must be a positive number")));
         }
         if self.substeps == 0 {
             return Err(Failure::input("--substeps 0: must be at least 1"));

@@ -12,15 +12,22 @@ use wire::cli::Failure;
 
 use crate::ports::Ports;
 
-/// Runs `ticks` ticks; `silence` is how long a command may take.
-pub fn run(ports: &Ports, run: &mut Run, ticks: u64, silence: Duration) -> Result<(), Failure> {
+/// Runs `ticks` ticks; `silence` is how long a command may take; commands
+/// beyond `input_limit` are clamped.
+pub fn run(
+    ports: &Ports,
+    run: &mut Run,
+    ticks: u64,
+    silence: Duration,
+    input_limit: Option<f64>,
+) -> Result<(), Failure> {
     let m = run.sim().plant().inputs();
     for k in 0..ticks {
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
         }
         let published = ports.publish_measurement(run).map_err(Failure::failed)?;
-        let u = await_command(ports, run, k, m, silence)?;
+        let u = await_command(ports, run, k, silence, input_limit)?;
         let arrival = os::monotonic_ns();
         run.stats_mut().command(k, arrival.saturating_sub(published), false);
         run.close_tick(&[Switch::new(0, &u[..m])]);
@@ -33,8 +40,8 @@ fn await_command(
     ports: &Ports,
     run: &mut Run,
     k: u64,
-    m: usize,
     silence: Duration,
+    input_limit: Option<f64>,
 ) -> Result<[f64; MAX_INPUTS], Failure> {
     let since = Instant::now();
     let mut found = None;
@@ -45,15 +52,11 @@ fn await_command(
                 if c.seq != k {
                     return; // a stale command of an earlier tick
                 }
-                if c.fits(m) {
-                    found = Some(c.u);
-                } else {
-                    run.stats_mut().rejected();
-                }
+                found = Some(ports.admit(run, c, input_limit));
             })
             .map_err(Failure::failed)?;
-        if let Some(u) = found {
-            return Ok(u);
+        if let Some(Some(c)) = found.take().transpose().map_err(Failure::failed)? {
+            return Ok(c.u);
         }
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));

@@ -50,7 +50,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let mut run = Run::new(sim, setup.names, setup.window_s, trace_ticks);
     let start = Instant::now();
     let result = match args.mode {
-        Mode::Lockstep => lockstep::run(&ports, &mut run, setup.ticks, silence.running),
+        Mode::Lockstep => lockstep::run(&ports, &mut run, setup.ticks, silence.running, args.input_limit),
         Mode::Wall => wall::run(&ports, &mut run, setup.ticks, &wall::Options::of(args)),
     };
     let wall_s = start.elapsed().as_secs_f64();

@@ -3,9 +3,10 @@
 use std::time::{Duration, Instant};
 
 use plant_proc::run::Run;
+use plant_proc::validate::{Verdict, validate};
 use wire::bus::message::{Command, EventKind, FLAG_END_OF_RUN, PlantEvent};
 use wire::bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
-use wire::bus::{Bus, BusError, Domain, Inlet, Outlet, os};
+use wire::bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 
 pub struct Ports {
     pub bus: Bus,
@@ -16,7 +17,7 @@ pub struct Ports {
 
 impl Ports {
     pub fn open(domain: &Domain) -> Result<Self, BusError> {
-        let bus = Bus::join(domain, "plant")?;
+        let bus = Bus::join(domain, nodes::PLANT)?;
         Ok(Self {
             commands: bus.inlet(COMMAND, 64)?,
             measurement: bus.outlet(MEASUREMENT)?,
@@ -39,6 +40,42 @@ impl Ports {
         self.events.publish(PlantEvent::new(kind, seq, t, os::monotonic_ns())).map(|_| ())
     }
 
+    /// Validates `command` ([`validate`]) with the input limit `limit`;
+    /// counts and announces a rejection or a clamp (an event each, a line on
+    /// stderr for the first of each). Returns the command to apply, if any.
+    pub fn admit(&self, run: &mut Run, command: &Command, limit: Option<f64>) -> Result<Option<Command>, BusError> {
+        let m = run.sim().plant().inputs();
+        match validate(command, m, limit) {
+            Verdict::Apply(c) => Ok(Some(c)),
+            Verdict::Clamped(c) => {
+                if run.stats_mut().clamped() == 1 {
+                    eprintln!(
+                        "plant-proc: clamped the command for tick {} to the input limit {} (further clamps are counted, not printed)",
+                        c.seq,
+                        limit.unwrap_or(f64::INFINITY)
+                    );
+                }
+                self.event(run, EventKind::CommandClamped, c.seq)?;
+                Ok(Some(c))
+            }
+            Verdict::Reject => {
+                if run.stats_mut().rejected() == 1 {
+                    let why = if command.inputs as usize == m {
+                        "a value is not finite".to_owned()
+                    } else {
+                        format!("{} inputs for a plant of {m}", command.inputs)
+                    };
+                    eprintln!(
+                        "plant-proc: rejected the command for tick {}: {why} (further rejections are counted, not printed)",
+                        command.seq
+                    );
+                }
+                self.event(run, EventKind::CommandRejected, command.seq)?;
+                Ok(None)
+            }
+        }
+    }
+
     /// The last measurement, flagged as the end of the run, and the
     /// end-of-run event.
     pub fn announce_end(&self, run: &Run) -> Result<(), BusError> {
@@ -47,6 +84,23 @@ impl Ports {
         m.stamps.plant_publish_ns = os::monotonic_ns();
         self.measurement.publish(m)?;
         self.event(run, EventKind::EndOfRun, run.sim().tick())
+    }
+
+    /// Which of noise-proc and controller-proc have no live process in the
+    /// domain, as a clause for the watchdog's message ("" when both run).
+    pub fn missing_peers(&self) -> String {
+        let Ok(members) = nodes::members(self.bus.domain()) else { return String::new() };
+        let mut clause = String::new();
+        for name in [nodes::NOISE, nodes::CONTROLLER] {
+            if !members.iter().any(|m| m.alive && m.name == name) {
+                let dead: Vec<String> =
+                    members.iter().filter(|m| m.name == name).map(|m| format!("pid {}", m.pid)).collect();
+                let what =
+                    if dead.is_empty() { "not running".to_owned() } else { format!("dead ({})", dead.join(", ")) };
+                clause += &format!("; {name} is {what}");
+            }
+        }
+        clause
     }
 
     /// Waits (briefly polling: shutdown only) until noise-proc and

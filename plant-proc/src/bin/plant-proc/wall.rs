@@ -27,6 +27,8 @@ pub struct Options {
     pub safe: SafeState,
     /// After a trip.
     pub after: AfterTrip,
+    /// Commands beyond it are clamped.
+    pub input_limit: Option<f64>,
 }
 
 impl Options {
@@ -42,6 +44,7 @@ impl Options {
                 After::Resume => AfterTrip::Resume,
                 After::Stay => AfterTrip::Stay,
             },
+            input_limit: args.input_limit,
         }
     }
 }
@@ -80,22 +83,30 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
         let woke = os::monotonic_ns();
         run.stats_mut().woke(woke.saturating_sub(deadline));
         let mut on_time = false;
+        let mut failure = None;
         ports
             .commands
             .drain(|c: &Command| {
-                if !c.fits(m) {
-                    run.stats_mut().rejected();
-                    return;
-                }
+                let c = match ports.admit(run, c, options.input_limit) {
+                    Ok(Some(c)) => c,
+                    Ok(None) => return,
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        return;
+                    }
+                };
                 let arrival = c.stamps.command_publish_ns.min(woke);
                 let due = t0 + (c.seq + 1) * period;
                 run.stats_mut().command(c.seq, arrival.saturating_sub(c.stamps.plant_publish_ns), arrival >= due);
                 on_time |= c.seq == k && arrival < deadline;
                 if pending.len() < pending.capacity() {
-                    pending.push_back((arrival, *c));
+                    pending.push_back((arrival, c));
                 }
             })
             .map_err(Failure::failed)?;
+        if let Some(e) = failure {
+            return Err(Failure::failed(e));
+        }
         switches.clear();
         while let Some(&(arrival, c)) = pending.front() {
             if arrival >= deadline {
@@ -112,8 +123,17 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
             Transition::Tripped => {
                 run.stats_mut().tripped(k);
                 ports.event(run, EventKind::WatchdogTrip, k).map_err(Failure::failed)?;
+                eprintln!(
+                    "plant-proc: watchdog: no on-time command for {} ticks: safe state ({}) from tick {k}{}",
+                    options.watchdog,
+                    options.safe.describe(),
+                    ports.missing_peers()
+                );
             }
-            Transition::Resumed => ports.event(run, EventKind::WatchdogResume, k).map_err(Failure::failed)?,
+            Transition::Resumed => {
+                ports.event(run, EventKind::WatchdogResume, k).map_err(Failure::failed)?;
+                eprintln!("plant-proc: watchdog: on-time commands again: resuming at tick {k}");
+            }
             Transition::Steady => {}
         }
         if watchdog.is_safe() {
