@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Runs one process set: controller-proc, noise-proc and plant-proc (and the
 # recorder, with --record) in one bus domain, and stops every one of them (by
-# PID) when the run ends, when one of them fails, or on Ctrl-C. Afterwards the
-# domain's iceoryx2 files are removed and checked gone. Exit status: 0 if
-# every process succeeded; otherwise the first failing process's status (2
-# for bad input). A recorder that dies mid-run only costs the recording.
+# PID) when the run ends, when one of them fails, or on Ctrl-C. With
+# --restart, a listed process that dies while the plant runs is started again
+# with the same arguments (at most --max-restarts times each; never after
+# exit status 2, bad input). Afterwards the domain's iceoryx2 files are
+# removed and checked gone. Exit status: 0 if every process succeeded (or
+# was restarted); otherwise the first failing process's status (2 for bad
+# input). A recorder that dies mid-run only costs the recording.
 #
 #   scripts/run-stack.sh --plant FILE --controller FILE --mode wall|lockstep \
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
@@ -12,6 +15,8 @@
 #       [--domain D] [--summary FILE] [--window-start S] [--trace FILE] [--velocity sensor|difference] \
 #       [--saturation U] [--label TEXT] [--rt] [--cpu CPUS] \
 #       [--watchdog TICKS] [--safe-state zero|hold] [--after-trip resume|stay] \
+#       [--restart controller,noise] [--max-restarts N] [--input-limit U] \
+#       [--fault-nan-from TICK] \
 #       [--record save:FILE.rrd|connect[:URL]|spawn|none]
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
@@ -19,13 +24,14 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
-velocity=sensor saturation= label= rt= cpu= record=none
-watchdog=() # plant-proc's watchdog flags, passed through
+velocity=sensor saturation= label= rt= cpu= record=none restart= max_restarts=3
+watchdog=() # plant-proc's watchdog and validation flags, passed through
+fault=() # controller-proc's fault injection
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -48,8 +54,11 @@ while [ $# -gt 0 ]; do
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --cpu) cpu=$2; shift 2;;
-        --watchdog|--safe-state|--after-trip) watchdog+=("$1=$2"); shift 2;;
+        --watchdog|--safe-state|--after-trip|--input-limit) watchdog+=("$1=$2"); shift 2;;
+        --fault-nan-from) fault=("$1=$2"); shift 2;;
         --record) record=$2; shift 2;;
+        --restart) restart=$2; shift 2;;
+        --max-restarts) max_restarts=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
@@ -59,6 +68,12 @@ for v in plant controller mode rate duration initial; do
 done
 case "$cpu" in
     *[!0-9,-]*) die "--cpu $cpu: a CPU list for taskset -c (0, 1, 0-1)";;
+esac
+for n in ${restart//,/ }; do
+    case "$n" in controller|noise) ;; *) die "--restart $restart: a list of controller and noise (controller,noise)";; esac
+done
+case "$max_restarts" in
+    ''|*[!0-9]*) die "--max-restarts $max_restarts: a whole number";;
 esac
 case "$domain" in
     *[!A-Za-z0-9-]*|-*|"") die "--domain \"$domain\": use letters, digits and '-' (no '/', '.', '_')";;
@@ -80,10 +95,12 @@ if [ -z "${PDP_BIN:-}" ]; then
     PDP_BIN=$BIN
 fi
 
-declare -A pid_of=()
+declare -A pid_of=() cmd_of=() restarts=()
 names=()
+stopping=0
 
 stop_all() {
+    stopping=1
     for n in "${names[@]}"; do
         kill -TERM "${pid_of[$n]}" 2>/dev/null || true
     done
@@ -96,9 +113,18 @@ place=()
 [ -z "$cpu" ] || place=(taskset -c "$cpu")
 start() { # name, command...
     local name=$1; shift
-    "${place[@]}" "$@" &
-    pid_of[$name]=$!
+    cmd_of[$name]=$(printf '%q ' "${place[@]}" "$@")
     names+=("$name")
+    spawn "$name"
+}
+spawn() { eval "${cmd_of[$1]} &"; pid_of[$1]=$!; }
+# Whether process $1, just ended with status $2, is to be started again.
+restart_due() {
+    [ "$2" -ne 0 ] && [ "$2" -ne 2 ] && [ "$stopping" = 0 ] && [ "$interrupted" = 0 ] || return 1
+    [[ ",$restart," == *",$1,"* ]] && [ "${restarts[$1]:-0}" -lt "$max_restarts" ] || return 1
+    local state=
+    [ -z "${done_[plant]:-}" ] && read -r _ _ state _ <"/proc/${pid_of[plant]}/stat" 2>/dev/null
+    [ -n "$state" ] && [ "$state" != Z ] # the plant runs (a zombie has ended)
 }
 
 common=(--domain "$domain")
@@ -111,7 +137,7 @@ if [ ${#rec_args[@]} -gt 0 ]; then
     wait_rec=--wait-for-recorder
 fi
 start controller "$PDP_BIN/controller-proc" --controller "$controller" --plant "$plant" --rate "$rate" \
-    --velocity "$velocity" ${saturation:+--saturation "$saturation"} "${common[@]}"
+    --velocity "$velocity" ${saturation:+--saturation "$saturation"} "${fault[@]}" "${common[@]}"
 start noise "$PDP_BIN/noise-proc" --position-noise-power "$noise" --velocity-noise-power "$vnoise" \
     --sample-time "$sample_time" --seed "$seed" "${common[@]}"
 start plant "$PDP_BIN/plant-proc" --plant "$plant" --rate "$rate" --duration "$duration" --mode "$mode" \
@@ -132,6 +158,12 @@ while [ ${#done_[@]} -lt ${#names[@]} ]; do
         wait "${pid_of[$n]}"
         rc=$?
         set -e
+        if restart_due "$n" "$rc"; then
+            restarts[$n]=$(( ${restarts[$n]:-0} + 1 ))
+            spawn "$n"
+            echo "run-stack: $n ended with status $rc: restarted it with the same arguments as pid ${pid_of[$n]} (${restarts[$n]} of $max_restarts)" >&2
+            continue
+        fi
         done_[$n]=$rc
         if [ "$n" = recorder ] && [ "$rc" -ne 0 ] && [ "$rc" -ne 2 ]; then
             echo "run-stack: the recorder ended with status $rc: the run goes on unrecorded" >&2
