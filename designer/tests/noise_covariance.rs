@@ -22,7 +22,7 @@ fn controller(name: &str) -> wire::ControllerFile {
 }
 
 fn pdp_paper() -> Feedback {
-    Feedback::of_controller(&controller("dip-cart-pdp-paper.toml"), None).unwrap()
+    Feedback::of_controller(&controller("dip-cart-pdp-paper.toml"), None).expect("PDP feedback")
 }
 
 fn lqr_gain() -> DMatrix<f64> {
@@ -69,9 +69,9 @@ fn exact_digital(plant: &LinearPlant, feedback: &Feedback, noise: &SensorNoise, 
     let lu = plant.mass.clone().lu();
     let mut cont = DMatrix::zeros(2 * n + m, 2 * n + m);
     cont.view_mut((0, n), (n, n)).fill_diagonal(1.0);
-    cont.view_mut((n, 0), (n, n)).copy_from(&-lu.solve(&plant.stiffness).unwrap());
-    cont.view_mut((n, n), (n, n)).copy_from(&-lu.solve(&plant.damping).unwrap());
-    cont.view_mut((n, 2 * n), (n, m)).copy_from(&lu.solve(&plant.input).unwrap());
+    cont.view_mut((n, 0), (n, n)).copy_from(&-lu.solve(&plant.stiffness).expect("M invertible"));
+    cont.view_mut((n, n), (n, n)).copy_from(&-lu.solve(&plant.damping).expect("M invertible"));
+    cont.view_mut((n, 2 * n), (n, m)).copy_from(&lu.solve(&plant.input).expect("M invertible"));
     let e = (cont * h).exp();
     let (phi, gamma) = (e.view((0, 0), (2 * n, 2 * n)).into_owned(), e.view((0, 2 * n), (2 * n, m)).into_owned());
     let taps: Vec<usize> = feedback.position.iter().map(|(d, _)| (d / h).round() as usize).collect();
@@ -146,7 +146,7 @@ struct Tolerance {
 fn compare(name: &str, feedback: &Feedback, tolerance: Tolerance) {
     let (plant, h) = (dip(), 1e-3);
     let noise = SensorNoise { position_power: 1e-9, velocity_power: 1e-9, sample_time_s: h };
-    let predicted = covariance(&plant, feedback, &noise, h / 2.0).unwrap();
+    let predicted = covariance(&plant, feedback, &noise, h / 2.0).expect("stable loop");
     let exact = exact_digital(&plant, feedback, &noise, h);
     let errors = [
         relative(&predicted.position, &exact.position),

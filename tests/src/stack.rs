@@ -89,14 +89,24 @@ pub struct Launched {
     pub domain: String,
     /// Its scratch folder (summary, trace, recordings).
     pub dir: PathBuf,
-    _one: MutexGuard<'static, ()>,
+    _one: Option<MutexGuard<'static, ()>>,
 }
 
 /// Starts `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags, in a
 /// fresh domain, writing the summary and trace to a scratch folder
 /// ([`Launched::dir`]; `{dir}` in `extra` is replaced by it).
 pub fn launch(s: &Scenario, mode: &str, extra: &[&str]) -> Launched {
-    let one = exclusive();
+    start(s, mode, extra, Some(exclusive()))
+}
+
+/// Like [`launch`], a second stack while `first` runs (in a domain of its
+/// own; `first` holds the one-stack-at-a-time lock for both).
+pub fn launch_alongside(first: &Launched, s: &Scenario, mode: &str, extra: &[&str]) -> Launched {
+    assert!(first._one.is_some(), "launched with `launch`");
+    start(s, mode, extra, None)
+}
+
+fn start(s: &Scenario, mode: &str, extra: &[&str], one: Option<MutexGuard<'static, ()>>) -> Launched {
     let domain = unique_domain(mode);
     let dir = std::env::temp_dir().join(format!("stack-{domain}"));
     std::fs::create_dir_all(&dir).expect("scratch folder");

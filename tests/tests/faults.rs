@@ -1,42 +1,232 @@
-//! The plant's watchdog on the wall clock (issue 7): kill -9 of
-//! controller-proc in the middle of a run puts the plant in its safe state
-//! after W consecutive missed commands, the summary records the trip, and
-//! the launcher stops the set and leaves nothing of the domain behind
-//! (`finish` checks), the dead controller's iceoryx2 resources included.
+//! Faults on the wall clock (issue 7), each followed by the check that no
+//! process and no iceoryx2 file of the domain is left:
+//!
+//! - kill -9 of controller-proc or noise-proc in the middle of a run: the
+//!   plant's watchdog trips within W + 2 ticks of the kill (timed from the
+//!   plant's own events) and the summary records it; restarted with the same
+//!   arguments (`run-stack.sh --restart`), the process cleans up after its
+//!   dead predecessor, the plant resumes and the pendulum settles again;
+//!   without a restart the launcher stops the set;
+//! - kill -9 of plant-proc: noise-proc, controller-proc and the recorder
+//!   notice within 100 ms and exit with a line naming it;
+//! - a controller that sends NaN: rejected, counted, safe state.
 
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use stack_tests::reference::Scenario;
-use stack_tests::stack::launch;
+use stack_tests::faults::{EventWatch, pid_of, sigkill};
+use stack_tests::reference::{Scenario, root};
+use stack_tests::stack::{Finished, Launched, assert_nothing_left, bin_dir, exclusive, launch, unique_domain};
+use wire::bus::message::{EventKind, PlantEvent};
+use wire::bus::os;
+
+/// The watchdog limit of these runs, ticks (the default).
+const W: u64 = 20;
+const PERIOD_NS: u64 = 1_000_000; // 1 kHz
+
+/// What a kill in the middle of a run led to.
+struct Aftermath {
+    finished: Finished,
+    /// The plant's tick when the process died.
+    kill_tick: u64,
+    trip: PlantEvent,
+    resume: Option<PlantEvent>,
+    kill_ns: u64,
+}
+
+impl Aftermath {
+    fn num(&self, key: &str) -> u64 {
+        let o = self.finished.outcome();
+        o[key].as_u64().unwrap_or_else(|| panic!("{key} in {o}"))
+    }
+
+    fn print(&self, what: &str) {
+        let ms = |e: &PlantEvent| (e.at_ns.saturating_sub(self.kill_ns)) as f64 / 1e6;
+        println!(
+            "{what}: killed at tick {}, trip at tick {} ({} ticks, {:.1} ms later), resume {}; {} safe ticks, {} misses, final max|q| {:.3e}",
+            self.kill_tick,
+            self.trip.seq,
+            self.trip.seq as i64 - self.kill_tick as i64,
+            ms(&self.trip),
+            self.resume.map_or("none".to_owned(), |r| format!("at tick {} ({:.1} ms after the kill)", r.seq, ms(&r))),
+            self.num("safe_ticks"),
+            self.num("deadline_misses"),
+            self.finished.outcome()["final_max_abs_q"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+}
+
+/// Runs the pendulum for 8 s on the wall clock with `extra` flags, kills
+/// `program` 1.5 s in, and follows the plant's events to the trip (and the
+/// resume, if `resumes`).
+fn kill_mid_run(program: &str, extra: &[&str], resumes: bool) -> Aftermath {
+    let launched: Launched = launch(&Scenario::pendulum_pdp(8.0), "wall", extra);
+    let mut watch = EventWatch::join(&launched.domain);
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = pid_of(program, &launched.domain).unwrap_or_else(|| panic!("no {program} running"));
+    let kill_ns = sigkill(pid);
+    let trip = watch.until(EventKind::WatchdogTrip, 0, Duration::from_secs(3)).expect("a watchdog trip");
+    let resume = resumes.then(|| watch.until(EventKind::WatchdogResume, trip.seq, Duration::from_secs(3))).flatten();
+    // Ticks counted on the plant's clock: a stall of this machine after the
+    // kill delays the trip in time, not in ticks.
+    let kill_tick = (kill_ns - watch.clock_origin_ns(PERIOD_NS)) / PERIOD_NS;
+    drop(watch); // before the launcher cleans the domain
+    Aftermath { finished: launched.finish(false), kill_tick, trip, resume, kill_ns }
+}
+
+/// The trip came within W + 2 ticks of the kill, and the summary has it.
+fn check_trip(a: &Aftermath) {
+    let stderr = a.finished.stderr();
+    assert!(
+        a.trip.seq >= a.kill_tick && a.trip.seq <= a.kill_tick + W + 2,
+        "trip {} after kill {}",
+        a.trip.seq,
+        a.kill_tick
+    );
+    assert!(a.num("watchdog_trips") >= 1, "{stderr}");
+    assert!(a.num("first_trip_tick") <= a.trip.seq, "{stderr}");
+    assert!(stderr.contains(&format!("safe state (zero input) from tick {}", a.trip.seq)), "{stderr}");
+}
+
+/// Restarted, the process cleaned up after its predecessor, the plant
+/// resumed and the pendulum settled again (it started at 0.05 rad).
+fn check_restart(a: &Aftermath, program: &str) {
+    let stderr = a.finished.stderr();
+    assert_eq!(a.finished.output.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("restarted it with the same arguments"), "{stderr}");
+    assert!(stderr.contains(&format!("{program}: removed what {program} (pid")), "{stderr}");
+    let resume = a.resume.expect("the plant resumed");
+    assert!(resume.seq > a.trip.seq);
+    assert!(a.num("safe_ticks") < 1000, "safe for under a second");
+    let end = a.finished.outcome()["final_max_abs_q"].as_f64().expect("number");
+    assert!(end < 1e-3, "settled again: max |q| {end} at the end\n{stderr}");
+    assert_eq!(a.finished.summary.as_ref().map(|s| s["completed"].clone()), Some(true.into()));
+}
 
 #[test]
-fn killing_the_controller_trips_the_watchdog_into_the_safe_state() {
-    let s = Scenario::pendulum_pdp(8.0);
-    let w = 20;
-    let launched = launch(&s, "wall", &["--watchdog", &w.to_string(), "--safe-state", "zero"]);
-    std::thread::sleep(Duration::from_millis(1500));
-    let pattern = format!("controller-proc .*--domain {}$", launched.domain);
-    let killed = Command::new("pkill").args(["-KILL", "-f", &pattern]).status().expect("pkill");
-    assert!(killed.success(), "no controller-proc to kill");
+fn a_killed_controller_without_restart_leaves_the_plant_safe_and_the_set_stopped() {
+    let a = kill_mid_run("controller-proc", &["--watchdog", &W.to_string(), "--safe-state", "zero"], false);
+    a.print("controller, no restart");
+    check_trip(&a);
+    let stderr = a.finished.stderr();
+    assert_eq!(a.finished.output.status.code(), Some(137), "the launcher reports the controller's death: {stderr}");
+    assert!(stderr.contains("controller-proc is dead (pid"), "the plant names the dead peer: {stderr}");
+    // Safe from the trip to the last tick.
+    assert_eq!(a.num("safe_ticks"), a.num("ticks") - a.num("first_trip_tick"));
+}
+
+#[test]
+fn a_killed_controller_restarted_takes_over_and_the_pendulum_settles() {
+    let a = kill_mid_run("controller-proc", &["--restart", "controller"], true);
+    a.print("controller, restarted");
+    check_trip(&a);
+    check_restart(&a, "controller-proc");
+}
+
+#[test]
+fn a_killed_noise_injector_restarted_takes_over_and_the_pendulum_settles() {
+    let a = kill_mid_run("noise-proc", &["--restart", "noise"], true);
+    a.print("noise-proc, restarted");
+    check_trip(&a);
+    check_restart(&a, "noise-proc");
+    assert!(a.finished.stderr().contains("noise-proc is dead (pid"), "{}", a.finished.stderr());
+}
+
+#[test]
+fn a_controller_sending_nan_is_rejected_counted_and_the_plant_made_safe() {
+    let from = 1000;
+    let launched = launch(&Scenario::pendulum_pdp(3.0), "wall", &["--fault-nan-from", &from.to_string()]);
+    let mut watch = EventWatch::join(&launched.domain);
+    let rejected = watch.until(EventKind::CommandRejected, 0, Duration::from_secs(10)).expect("a rejection");
+    let trip = watch.until(EventKind::WatchdogTrip, from, Duration::from_secs(3)).expect("a trip");
+    drop(watch);
     let finished = launched.finish(false);
     let stderr = finished.stderr();
-    assert_eq!(finished.output.status.code(), Some(137), "the launcher reports the controller's death: {stderr}");
     let o = finished.outcome();
     let num = |k: &str| o[k].as_u64().unwrap_or_else(|| panic!("{k} in {o}"));
     println!(
-        "ticks {}, misses {}, trips {}, first trip at tick {}, safe ticks {}",
-        num("ticks"),
-        num("deadline_misses"),
-        num("watchdog_trips"),
-        o["first_trip_tick"],
-        num("safe_ticks")
+        "NaN from tick {from}: first rejection for tick {}, trip at tick {}, {} rejected, {} safe ticks of {}",
+        rejected.seq,
+        trip.seq,
+        num("rejected_commands"),
+        num("safe_ticks"),
+        num("ticks")
     );
-    assert_eq!(num("watchdog_trips"), 1, "{stderr}");
-    let trip = num("first_trip_tick");
-    assert!(trip > 1000 && trip < num("ticks"), "the trip comes after the kill, before the end");
-    // Safe from the trip to the last tick, and the trip came with the W-th
-    // consecutive miss: at least W - 1 misses before the safe ticks.
-    assert_eq!(num("safe_ticks"), num("ticks") - trip);
-    assert!(num("deadline_misses") >= num("safe_ticks") + w - 1);
+    assert_eq!(finished.output.status.code(), Some(0), "the plant stays in control: {stderr}");
+    assert_eq!(rejected.seq, from);
+    assert!(trip.seq >= from + W - 1 && trip.seq <= from + W + 2, "trip at {}", trip.seq);
+    let bad = num("ticks") - from;
+    assert!(num("rejected_commands") <= bad && num("rejected_commands") >= bad * 9 / 10, "{o}");
+    assert!(num("safe_ticks") >= num("ticks") - trip.seq, "safe to the end: {o}");
+    assert!(stderr.contains(&format!("rejected the command for tick {from}: a value is not finite")), "{stderr}");
+}
+
+#[test]
+fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
+    let _one = exclusive();
+    let domain = unique_domain("plantkill");
+    let dir = std::env::temp_dir().join(format!("stack-{domain}"));
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let (plant, controller) = (root().join("plants/dip-cart.toml"), root().join("controllers/dip-cart-pdp-paper.toml"));
+    let common = ["--domain".to_owned(), domain.clone()];
+    let spawn = |program: &str, args: Vec<String>| {
+        Command::new(bin_dir().join(program))
+            .args(args)
+            .args(&common)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("{program}: {e}"))
+    };
+    let files = |p: &std::path::Path| p.display().to_string();
+    let peers = [
+        ("recorder", vec!["--plant".into(), files(&plant), "--save".into(), files(&dir.join("run.rrd"))]),
+        (
+            "controller-proc",
+            vec!["--plant".into(), files(&plant), "--controller".into(), files(&controller), "--rate=1000".into()],
+        ),
+        ("noise-proc", vec![]),
+    ];
+    let waiters: Vec<_> = peers
+        .into_iter()
+        .map(|(program, args)| {
+            let child = spawn(program, args);
+            std::thread::spawn(move || {
+                let output = child.wait_with_output().expect("wait");
+                (program, output, os::monotonic_ns())
+            })
+        })
+        .collect();
+    let mut plant_proc = spawn(
+        "plant-proc",
+        ["--plant", &files(&plant), "--rate=1000", "--duration=30", "--mode=wall", "--initial=0.05,0.05"]
+            .map(String::from)
+            .into_iter()
+            .chain(["--wait-for-recorder".to_owned()])
+            .collect(),
+    );
+    std::thread::sleep(Duration::from_millis(2500));
+    let kill_ns = sigkill(i32::try_from(plant_proc.id()).expect("pid"));
+    plant_proc.wait().expect("reap plant-proc");
+    for waiter in waiters {
+        let (program, output, ended_ns) = waiter.join().expect("waiter");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let ms = (ended_ns - kill_ns) as f64 / 1e6;
+        println!("{program}: exited {:?} {ms:.1} ms after the plant's kill", output.status.code());
+        let line = stderr.lines().find(|l| l.contains("gone without announcing")).unwrap_or_else(|| panic!("{stderr}"));
+        assert!(
+            line.starts_with(&format!("{program}: plant-proc: gone without announcing the end of the run")),
+            "{line}"
+        );
+        assert_eq!(output.status.code(), Some(1), "{program}: {stderr}");
+        assert!(ms < 100.0, "{program} took {ms:.1} ms");
+    }
+    // The processes that noticed removed the dead plant's resources; only
+    // the management segment iceoryx2 keeps by design remains.
+    let left = wire::bus::cleanup::files_of(&wire::bus::Domain::new(&domain).expect("domain"));
+    assert!(left.iter().all(|f| f.to_string_lossy().ends_with("global_mgmt")), "{left:?}");
+    let clean =
+        Command::new(bin_dir().join("pdp-domain")).args(["clean", "--domain", &domain]).status().expect("clean");
+    assert!(clean.success());
+    assert_nothing_left(&domain);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,7 +3,7 @@
 //! same summary twice.
 
 use stack_tests::reference::{self, Scenario};
-use stack_tests::stack::run_stack;
+use stack_tests::stack::{launch, launch_alongside, run_stack};
 
 fn scenario(plant: &'static str, controller: &'static str, duration: f64, initial: &[f64]) -> Scenario {
     Scenario {
@@ -60,4 +60,25 @@ fn dip_lqr_baseline_settles_and_matches_the_reference_loop() {
 #[test]
 fn manipulator_eq53_gains_settle_and_match_the_reference_loop() {
     check(&scenario("plants/manipulator.toml", "controllers/manipulator-paper.toml", 5.0, &[0.1, -0.1]), 1e-6);
+}
+
+/// Isolation (issue 7): two lockstep stacks run at the same time in two
+/// domains give, bit for bit, the traces and outcomes each gives alone.
+#[test]
+fn two_stacks_in_parallel_domains_give_what_each_gives_alone() {
+    let mut pdp = Scenario::pendulum_pdp(5.0);
+    pdp.noise_power = 1e-8;
+    let mut lqr = Scenario { controller: "controllers/dip-cart-lqr.toml", seed: 2, ..pdp.clone() };
+    lqr.velocity_noise_power = 1e-8;
+    let alone = [run_stack(&pdp, "lockstep", &[]), run_stack(&lqr, "lockstep", &[])];
+    let first = launch(&pdp, "lockstep", &[]);
+    let second = launch_alongside(&first, &lqr, "lockstep", &[]);
+    let together = [first.finish(false), second.finish(false)];
+    for (a, b) in alone.iter().zip(&together) {
+        assert!(a.output.status.success() && b.output.status.success(), "{}\n{}", a.stderr(), b.stderr());
+        assert_ne!(a.domain, b.domain);
+        assert_eq!(a.outcome(), b.outcome(), "outcome alone and in parallel");
+        assert!(a.trace.is_some() && a.trace == b.trace, "trace alone and in parallel");
+    }
+    assert_ne!(alone[0].trace, alone[1].trace, "two different runs");
 }

@@ -1,0 +1,70 @@
+//! Fault injection for the stack tests: SIGKILL a process of a domain by
+//! PID, and watch the plant's events to time what follows.
+#![allow(unsafe_code)]
+
+use std::time::{Duration, Instant};
+
+use wire::bus::message::{EventKind, PlantEvent};
+use wire::bus::port::EVENTS;
+use wire::bus::{Bus, Domain, Inlet, os};
+
+/// The PID of the live process of `program` (a binary name) in `domain`.
+pub fn pid_of(program: &str, domain: &str) -> Option<i32> {
+    let needle = format!("--domain\0{domain}\0");
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|entry| {
+        let pid: i32 = entry.file_name().to_str()?.parse().ok()?;
+        let cmdline = std::fs::read(entry.path().join("cmdline")).ok()?;
+        let text = String::from_utf8_lossy(&cmdline);
+        let exe = text.split('\0').next()?;
+        (exe.ends_with(&format!("/{program}")) && text.contains(&needle)).then_some(pid)
+    })
+}
+
+/// Sends SIGKILL to `pid`; returns `CLOCK_MONOTONIC` just after, ns (the
+/// process runs no further user code after the call returns).
+pub fn sigkill(pid: i32) -> u64 {
+    // SAFETY: kill(2) with a PID and a valid signal number has no memory effects.
+    let done = unsafe { libc::kill(pid, libc::SIGKILL) };
+    assert_eq!(done, 0, "kill -9 {pid}");
+    os::monotonic_ns()
+}
+
+/// A subscriber to a domain's plant events (it joins the domain as a
+/// process of its own: drop it before the launcher cleans the domain).
+pub struct EventWatch {
+    inlet: Inlet<PlantEvent>,
+    _bus: Bus,
+    /// Every event seen so far, in order.
+    pub seen: Vec<PlantEvent>,
+}
+
+impl EventWatch {
+    /// Subscribes to `domain`'s events.
+    pub fn join(domain: &str) -> Self {
+        let domain = Domain::new(domain).expect("test domain");
+        let bus = Bus::join(&domain, "test-event-watch").expect("join the domain");
+        let inlet = bus.inlet(EVENTS, wire::bus::port::MAX_BUFFER).expect("events inlet");
+        Self { inlet, _bus: bus, seen: Vec::new() }
+    }
+
+    /// Collects events until one of `kind` comes after tick `after`
+    /// (returned), or `timeout` passes (`None`).
+    pub fn until(&mut self, kind: EventKind, after: u64, timeout: Duration) -> Option<PlantEvent> {
+        let start = Instant::now();
+        while start.elapsed() < timeout {
+            self.inlet.wait(Duration::from_millis(20)).expect("wait for events");
+            self.inlet.drain(|e| self.seen.push(*e)).expect("drain events");
+            if let Some(e) = self.seen.iter().find(|e| e.kind() == Some(kind) && e.seq >= after) {
+                return Some(*e);
+            }
+        }
+        None
+    }
+
+    /// The plant's tick clock: `CLOCK_MONOTONIC` of its tick 0, ns, bounded
+    /// from above by the events seen (an event of tick k is published after
+    /// k's deadline, `t0 + (k + 1) period`; the earliest is nearly on time).
+    pub fn clock_origin_ns(&self, period_ns: u64) -> u64 {
+        self.seen.iter().map(|e| e.at_ns.saturating_sub((e.seq + 1) * period_ns)).min().expect("some events")
+    }
+}
