@@ -74,7 +74,7 @@ fn run(args: &Args) -> Result<(), Failure> {
         Some(command)
     })
     .map_err(Failure::failed)?;
-    eprintln!("{}; {} sequence gaps", closing_line("controller-proc", &relayed, start.elapsed()), controller.gaps());
+    wire::say!("{}; {} sequence gaps", closing_line("controller-proc", &relayed, start.elapsed()), controller.gaps());
     Ok(())
 }
 

@@ -67,6 +67,6 @@ fn run(args: &Args) -> Result<(), Failure> {
         Some(sensor)
     })
     .map_err(Failure::failed)?;
-    eprintln!("{}", closing_line("noise-proc", &relayed, start.elapsed()));
+    wire::say!("{}", closing_line("noise-proc", &relayed, start.elapsed()));
     Ok(())
 }

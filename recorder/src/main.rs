@@ -133,7 +133,7 @@ fn run(args: &Args) -> Result<(), Failure> {
         got += commands.drain(|c: &Command| keep(r.command(c))).map_err(Failure::failed)?;
         keep(r.send());
         if let Some(e) = failure {
-            eprintln!("recorder: rerun: {e} (logging continues)");
+            wire::say!("recorder: rerun: {e} (logging continues)");
         }
         Ok((end, sensor_end, got))
     };
@@ -175,16 +175,16 @@ fn run(args: &Args) -> Result<(), Failure> {
         }
         let limit = if received == 0 { silence.startup } else { silence.running };
         if last_data.elapsed() > limit {
-            eprintln!("recorder: no data for {:.1} s: stopping", limit.as_secs_f64());
+            wire::say!("recorder: no data for {:.1} s: stopping", limit.as_secs_f64());
             break;
         }
     }
     let counts = recorder.counts();
     if let Err(e) = recorder.stream().flush_with_timeout(Duration::from_secs(10)) {
-        eprintln!("recorder: the last data may be missing: {e}");
+        wire::say!("recorder: the last data may be missing: {e}");
     }
     let usage = os::usage();
-    eprintln!(
+    wire::say!(
         "recorder: recording {recording_id:?}: {} measurements ({} missing), {} sensor samples ({} missing), {} commands ({} missing), {} events; cpu {:.3} s over {:.2} s",
         counts.measurement.received,
         counts.measurement.lost,
@@ -224,7 +224,7 @@ fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<Rec
     }
     let url = args.connect.as_deref().unwrap_or(DEFAULT_URL);
     if !listening(url) {
-        eprintln!(
+        wire::say!(
             "recorder: warning: no viewer is listening at {url}: nothing will be recorded (start `rerun` first, or use --save FILE.rrd)"
         );
         return Ok(RecordingStream::disabled());

@@ -19,7 +19,7 @@ pub fn parse<C: clap::Parser>(program: &str) -> Result<C, ExitCode> {
                 .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
                 .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
                 .collect();
-            eprintln!("{program}: {} (see --help)", lines.join(" ").trim_start_matches("error: "));
+            say_line(&format!("{program}: {} (see --help)", lines.join(" ").trim_start_matches("error: ")));
             Err(ExitCode::from(2))
         }
         Err(e) => {
@@ -27,6 +27,24 @@ pub fn parse<C: clap::Parser>(program: &str) -> Result<C, ExitCode> {
             Err(ExitCode::SUCCESS)
         }
     }
+}
+
+/// Writes `text` and a newline to stderr in one `write` call, so that the
+/// lines of the processes of a set, which share the launcher's stderr, never
+/// interleave mid-line (`eprintln!` may write a line in pieces).
+pub fn say_line(text: &str) {
+    let mut line = String::with_capacity(text.len() + 1);
+    line.push_str(text);
+    line.push('\n');
+    let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), line.as_bytes());
+}
+
+/// `eprintln!`, as one write ([`say_line`]).
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::cli::say_line(&format!($($arg)*))
+    };
 }
 
 /// Why a program stopped early, in one line.
@@ -78,7 +96,7 @@ pub fn finish(program: &str, result: Result<(), Failure>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{program}: {e}");
+            say_line(&format!("{program}: {e}"));
             ExitCode::from(e.exit_code())
         }
     }

@@ -78,7 +78,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
                 Some(out)
             })
             .map_err(Failure::failed)?;
-            eprintln!("{}", closing_line("raw-forward", &relayed, start.elapsed()));
+            wire::say!("{}", closing_line("raw-forward", &relayed, start.elapsed()));
             Ok(())
         }
         Role::Answer => {
@@ -91,7 +91,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
                 Some(c)
             })
             .map_err(Failure::failed)?;
-            eprintln!("{}", closing_line("raw-answer", &relayed, start.elapsed()));
+            wire::say!("{}", closing_line("raw-answer", &relayed, start.elapsed()));
             Ok(())
         }
     }

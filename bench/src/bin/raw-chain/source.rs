@@ -65,7 +65,7 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     os::minimize_timer_slack();
     if args.rt {
         let r = os::try_realtime(80);
-        eprintln!("raw-chain: --rt: SCHED_FIFO {:?}, mlockall {:?}", r.fifo, r.locked);
+        wire::say!("raw-chain: --rt: SCHED_FIFO {:?}, mlockall {:?}", r.fifo, r.locked);
     }
     let mut stats = RunStats::new(2, 1, 0);
     let started = os::monotonic_ns();
@@ -88,7 +88,7 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
         late_commands: late,
         timing: stats.timing(os::usage(), wall_s),
     };
-    eprintln!(
+    wire::say!(
         "raw-chain: {ticks} ticks in {wall_s:.2} s ({:.0} ticks/s); latency p50 {:.1} us, p99 {:.1} us; {misses} misses",
         ticks as f64 / wall_s,
         summary.timing.loop_latency.p50_us,

@@ -38,7 +38,7 @@ fn run(args: &Args) -> Result<(), Failure> {
         silence.startup,
     )
     .map_err(Failure::failed)?;
-    eprintln!(
+    wire::say!(
         "plant-proc: stack connected in domain {:?}: {} ticks at {} Hz, {:?} mode",
         domain.name(),
         setup.ticks,
@@ -72,7 +72,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     write_outputs(args, &run, &summary)?;
     ports.await_peers_gone(silence.running);
     let o = &summary.outcome;
-    eprintln!(
+    wire::say!(
         "plant-proc: {} of {} ticks in {wall_s:.2} s; final max|q| {:.3e}; {} deadline misses; loop latency p50 {:.1} us, p99 {:.1} us, max {:.1} us",
         o.ticks,
         setup.ticks,

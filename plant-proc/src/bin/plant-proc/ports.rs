@@ -49,7 +49,7 @@ impl Ports {
             Verdict::Apply(c) => Ok(Some(c)),
             Verdict::Clamped(c) => {
                 if run.stats_mut().clamped() == 1 {
-                    eprintln!(
+                    wire::say!(
                         "plant-proc: clamped the command for tick {} to the input limit {} (further clamps are counted, not printed)",
                         c.seq,
                         limit.unwrap_or(f64::INFINITY)
@@ -65,7 +65,7 @@ impl Ports {
                     } else {
                         format!("{} inputs for a plant of {m}", command.inputs)
                     };
-                    eprintln!(
+                    wire::say!(
                         "plant-proc: rejected the command for tick {}: {why} (further rejections are counted, not printed)",
                         command.seq
                     );

@@ -53,15 +53,16 @@ impl Options {
 pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Result<(), Failure> {
     let rt = options.rt;
     if !os::minimize_timer_slack() {
-        eprintln!("plant-proc: could not set the timer slack to 1 ns; wake-ups will be ~50 us late");
+        wire::say!("plant-proc: could not set the timer slack to 1 ns; wake-ups will be ~50 us late");
     }
     if rt {
         let report = os::try_realtime(80);
         match (&report.fifo, &report.locked) {
-            (Ok(p), Ok(())) => eprintln!("plant-proc: --rt: SCHED_FIFO priority {p}, memory locked"),
-            _ => eprintln!(
+            (Ok(p), Ok(())) => wire::say!("plant-proc: --rt: SCHED_FIFO priority {p}, memory locked"),
+            _ => wire::say!(
                 "plant-proc: --rt: SCHED_FIFO {:?}, mlockall {:?} (refused parts run without)",
-                report.fifo, report.locked
+                report.fifo,
+                report.locked
             ),
         }
     }
@@ -123,7 +124,7 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
             Transition::Tripped => {
                 run.stats_mut().tripped(k);
                 ports.event(run, EventKind::WatchdogTrip, k).map_err(Failure::failed)?;
-                eprintln!(
+                wire::say!(
                     "plant-proc: watchdog: no on-time command for {} ticks: safe state ({}) from tick {k}{}",
                     options.watchdog,
                     options.safe.describe(),
@@ -132,7 +133,7 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
             }
             Transition::Resumed => {
                 ports.event(run, EventKind::WatchdogResume, k).map_err(Failure::failed)?;
-                eprintln!("plant-proc: watchdog: on-time commands again: resuming at tick {k}");
+                wire::say!("plant-proc: watchdog: on-time commands again: resuming at tick {k}");
             }
             Transition::Steady => {}
         }

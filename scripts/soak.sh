@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Soak: the stack with the recorder (saving an .rrd) on the wall clock at
+# 1 kHz for 10 minutes: the paper's PDP on the pendulum with sensor noise.
+# Every INTERVAL seconds it samples each process's resident memory (VmRSS)
+# and open file descriptors from /proc; at the end it prints, per process,
+# the RSS after the first minute and at the end, the growth between them, the
+# fd counts seen, and the run's sequence gaps, misses and watchdog trips
+# (from the summary and the processes' closing lines), with a verdict on
+# each criterion: RSS growth after the first minute under 1 MB, a constant
+# fd count, no sequence gap that a restart or a miss does not explain.
+# Samples in DIR/samples.csv, figures in DIR/soak.json.
+#
+#   scripts/soak.sh [--duration S] [--interval S] [--rate HZ] [--noise-power P] [--out DIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/lib/env.sh
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+die() { echo "soak: $*" >&2; exit 2; }
+
+duration=600 interval=10 rate=1000 noise=1e-9 out=out/soak
+while [ $# -gt 0 ]; do
+    case "$1" in -h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
+    case "$1" in
+        --duration) duration=$2; shift 2;;
+        --interval) interval=$2; shift 2;;
+        --rate) rate=$2; shift 2;;
+        --noise-power) noise=$2; shift 2;;
+        --out) out=$2; shift 2;;
+        -h|--help) usage; exit 0;;
+        *) die "unknown option $1 (see --help)";;
+    esac
+done
+positive() { awk -v x="$1" 'BEGIN { exit !(x ~ /^[0-9.e+-]+$/ && x + 0 > 0) }'; }
+positive "$duration" || die "--duration $duration: a number of seconds > 0"
+positive "$interval" || die "--interval $interval: a number of seconds > 0"
+positive "$noise" || [ "$noise" = 0 ] || die "--noise-power $noise: a number >= 0"
+case "$rate" in ""|*[!0-9]*|0) die "--rate $rate: a whole number of Hz";; esac
+
+if [ -z "${PDP_BIN:-}" ]; then
+    build_stack >/dev/null 2>&1 || build_stack
+    PDP_BIN=$BIN
+fi
+mkdir -p "$out"
+rm -f "$out/samples.csv" "$out/soak.json" "$out/soak.rrd" "$out/summary.json" "$out/stack.log"
+domain="soak-$$"
+echo "soak: $duration s at $rate Hz with the recorder, sampling every $interval s; output in $out" >&2
+
+PDP_BIN=$PDP_BIN scripts/run-stack.sh --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
+    --mode wall --rate "$rate" --duration "$duration" --initial 0.05,0.05 --noise-power "$noise" \
+    --domain "$domain" --summary "$out/summary.json" --record "save:$out/soak.rrd" 2> "$out/stack.log" &
+launcher=$!
+trap 'kill -TERM $launcher 2>/dev/null || true; wait $launcher 2>/dev/null || true; exit 130' INT TERM
+
+# The set's PIDs, from the launcher's line (it prints it once all started).
+pids=
+for _ in $(seq 100); do
+    pids=$(sed -n "s/^run-stack: domain $domain: //p" "$out/stack.log")
+    [ -n "$pids" ] && break
+    sleep 0.1
+done
+[ -n "$pids" ] || { cat "$out/stack.log" >&2; die "the stack did not start"; }
+echo "soak: $pids" >&2
+
+echo "t_s,process,pid,rss_kb,fds" > "$out/samples.csv"
+start=$(date +%s.%N)
+next=0
+while kill -0 "$launcher" 2>/dev/null; do
+    now=$(awk -v s="$start" -v n="$(date +%s.%N)" 'BEGIN { printf "%.1f", n - s }')
+    IFS=, read -ra entries <<< "$pids"
+    for entry in "${entries[@]}"; do
+        read -r name pid <<< "$entry"
+        rss=$(awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status" 2>/dev/null) || continue
+        fds=$(find "/proc/$pid/fd" -mindepth 1 -maxdepth 1 2>/dev/null | wc -l)
+        [ -n "$rss" ] && echo "$now,$name,$pid,$rss,$fds" >> "$out/samples.csv"
+    done
+    next=$((next + interval))
+    left=$(awk -v s="$start" -v n="$(date +%s.%N)" -v x="$next" 'BEGIN { d = s + x - n; print (d > 0 ? d : 0) }')
+    if [ $((next % 60)) -lt "$interval" ]; then
+        echo "soak: $next s of $duration" >&2
+    fi
+    sleep "$left" || true
+done
+set +e
+wait "$launcher"
+status=$?
+set -e
+trap - INT TERM
+python3 scripts/lib/soak-table.py "$out" "$status"
