@@ -78,6 +78,7 @@ esac
 case "$domain" in
     *[!A-Za-z0-9-]*|-*|"") die "--domain \"$domain\": use letters, digits and '-' (no '/', '.', '_')";;
 esac
+[ ${#domain} -le 32 ] || die "--domain \"$domain\": must be 1 to 32 characters"
 rec_args=()
 case "$record" in
     none) ;;

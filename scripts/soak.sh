@@ -85,4 +85,4 @@ wait "$launcher"
 status=$?
 set -e
 trap - INT TERM
-python3 scripts/lib/soak-table.py "$out" "$status"
+python3 scripts/lib/soak-table.py "$out" "$status" "$rate"

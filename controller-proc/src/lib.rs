@@ -26,12 +26,13 @@ pub struct Controller {
     period_s: f64,
     last: Option<(u64, [f64; MAX_COORDINATES])>,
     gaps: u64,
+    lost: u64,
 }
 
 impl Controller {
     /// `law` at `rate_hz`, velocities from `velocity`, `|u_i| <= saturation`.
     pub fn new(law: ControlLaw, rate_hz: f64, velocity: Velocity, saturation: Option<f64>) -> Self {
-        Self { law, velocity, saturation, period_s: 1.0 / rate_hz, last: None, gaps: 0 }
+        Self { law, velocity, saturation, period_s: 1.0 / rate_hz, last: None, gaps: 0, lost: 0 }
     }
 
     /// The command answering `sample`, or `None` for a sample of another
@@ -51,6 +52,7 @@ impl Controller {
                 let ticks = sample.seq - seq;
                 if ticks > 1 {
                     self.gaps += 1;
+                    self.lost += ticks - 1;
                     self.law.hold(&last_q[..n], ticks - 1);
                 }
                 ticks
@@ -89,6 +91,11 @@ impl Controller {
     pub fn gaps(&self) -> u64 {
         self.gaps
     }
+
+    /// How many ticks those jumps skipped.
+    pub fn lost(&self) -> u64 {
+        self.lost
+    }
 }
 
 #[cfg(test)]
@@ -112,7 +119,7 @@ mod tests {
         assert_eq!(c.step(&s(0, 1.0)).expect("cmd").input(), &[-0.0]);
         assert_eq!(c.step(&s(1, 1.5)).expect("cmd").input(), &[-50.0]);
         assert_eq!(c.step(&s(3, 2.5)).expect("cmd").input(), &[-50.0]);
-        assert_eq!(c.gaps(), 1);
+        assert_eq!((c.gaps(), c.lost()), (1, 1));
         assert!(c.step(&s(3, 9.0)).is_none(), "a repeated tick is not answered");
         assert!(
             c.step(&StateSample::new(4, 4_000_000, &[1.0, 2.0], &[0.0, 0.0])).is_none(),

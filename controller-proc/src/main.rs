@@ -8,12 +8,12 @@ use std::time::Instant;
 use clap::Parser;
 use controller_proc::{Controller, Velocity};
 use wire::bus::args::BusArgs;
-use wire::bus::message::MAX_INPUTS;
+use wire::bus::message::{MAX_INPUTS, check_capacity};
 use wire::bus::port::{COMMAND, SENSOR};
 use wire::bus::relay::{closing_line, relay};
 use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
-use wire::law::{ControlLaw, DelayRounding};
+use wire::law::{ControlLaw, DelayRounding, LawError};
 use wire::{ControllerFile, PlantFile};
 
 /// The controller process: u = -P q - D q(t - tau) (PDP) or u = -K [q; q']
@@ -47,6 +47,10 @@ struct Args {
     bus: BusArgs,
 }
 
+/// Sensor samples kept unread: after a stall longer than this many ticks the
+/// oldest are lost (the newest always win).
+const INPUT_BUFFER: usize = 16;
+
 fn main() -> ExitCode {
     match wire::cli::parse::<Args>("controller-proc") {
         Ok(args) => finish("controller-proc", run(&args)),
@@ -62,11 +66,22 @@ fn run(args: &Args) -> Result<(), Failure> {
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::CONTROLLER).map_err(Failure::failed)?;
     // Input before output: a command publisher tells the plant we listen.
-    let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
+    let input = bus.inlet(SENSOR, INPUT_BUFFER).map_err(Failure::failed)?;
     let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
     let mut controller = controller;
     let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |sample| {
-        let mut command = controller.step(sample)?;
+        let lost = controller.lost();
+        let command = controller.step(sample);
+        if controller.lost() > lost {
+            let age_ms = os::monotonic_ns().saturating_sub(sample.stamps.plant_publish_ns) as f64 / 1e6;
+            wire::say!(
+                "controller-proc: sequence gap: the {} samples before tick {} never arrived; tick {} is {age_ms:.1} ms old (an input keeps the newest {INPUT_BUFFER})",
+                controller.lost() - lost,
+                sample.seq,
+                sample.seq
+            );
+        }
+        let mut command = command?;
         if args.fault_nan_from.is_some_and(|n| sample.seq >= n) {
             command.u = [f64::NAN; MAX_INPUTS];
         }
@@ -82,6 +97,7 @@ fn run(args: &Args) -> Result<(), Failure> {
 fn build(args: &Args) -> Result<Controller, Failure> {
     let file = ControllerFile::load(&args.controller)?;
     let plant = PlantFile::load(&args.plant)?;
+    check_capacity(&args.plant, plant.dof(), plant.inputs()).map_err(Failure::Input)?;
     file.check_fits(&args.controller, plant.dof(), plant.inputs())?;
     if args.rate == 0 {
         return Err(Failure::input("--rate 0: must be a positive number of ticks per second"));
@@ -93,7 +109,8 @@ fn build(args: &Args) -> Result<Controller, Failure> {
     }
     let rounding = if args.round_delay { DelayRounding::Nearest } else { DelayRounding::Refuse };
     let law = ControlLaw::new(&file, f64::from(args.rate), rounding).map_err(|e| {
-        Failure::input(format!("{}: pdp.tau_s: {e} (or pass --round-delay)", args.controller.display()))
+        let hint = if matches!(e, LawError::FractionalDelay { .. }) { " (or pass --round-delay)" } else { "" };
+        Failure::input(format!("{}: pdp.tau_s: {e}{hint}", args.controller.display()))
     })?;
     Ok(Controller::new(law, f64::from(args.rate), args.velocity, args.saturation))
 }

@@ -12,8 +12,9 @@ use recorder::scene;
 use recorder::stream::Recorder;
 use rerun::RecordingStream;
 use rerun::blueprint::Blueprint;
+use rerun::sink::{FileSink, FileSinkOptions};
 use wire::bus::args::BusArgs;
-use wire::bus::message::{Command, PlantEvent, StateSample};
+use wire::bus::message::{Command, PlantEvent, StateSample, check_capacity};
 use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
 use wire::bus::relay::PEER_CHECK;
 use wire::bus::{Bus, nodes, os};
@@ -72,6 +73,7 @@ fn main() -> ExitCode {
 fn run(args: &Args) -> Result<(), Failure> {
     let start = Instant::now();
     let plant = PlantFile::load(&args.plant)?;
+    check_capacity(&args.plant, plant.dof(), plant.inputs()).map_err(Failure::Input)?;
     let controller = args.controller.as_ref().map(|p| ControllerFile::load(p).map(|c| (p, c))).transpose()?;
     if let Some((path, c)) = &controller {
         c.check_fits(path, plant.dof(), plant.inputs())?;
@@ -217,7 +219,13 @@ fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<Rec
         if path.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             return Err(Failure::input(format!("--save {}: its folder does not exist", path.display())));
         }
-        return builder.save(path).map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())));
+        // No footer: its manifest of every chunk stays in memory until the
+        // end (rerun #12623), about 30 MB a minute at 1 kHz, which a soak of
+        // the recorder shows. The file is complete without it, and
+        // `rerun rrd optimize` adds one.
+        let sink = FileSink::with_options(path, FileSinkOptions { write_footer: false })
+            .map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())))?;
+        return builder.set_sinks((sink,)).map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())));
     }
     if args.spawn {
         return builder.spawn().map_err(|e| Failure::failed(format!("--spawn: {e} (is `rerun` on PATH?)")));

@@ -1,6 +1,6 @@
 """The soak's report (scripts/soak.sh): per-process RSS and fd counts over
 time, the run's gaps, misses and trips, and a verdict on each criterion.
-Usage: soak-table.py DIR LAUNCHER_STATUS; writes DIR/soak.json."""
+Usage: soak-table.py DIR LAUNCHER_STATUS RATE_HZ; writes DIR/soak.json."""
 
 import csv
 import json
@@ -13,7 +13,7 @@ SETTLE_S = 60.0
 
 
 def main() -> int:
-    out, status = Path(sys.argv[1]), int(sys.argv[2])
+    out, status, rate_hz = Path(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
     rows = list(csv.DictReader(open(out / "samples.csv")))
     log = (out / "stack.log").read_text()
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
@@ -23,8 +23,11 @@ def main() -> int:
     figures = {"launcher_status": status, "processes": {}}
     print(f"\n{'process':<12} {'samples':>7} {'RSS at 1 min':>13} {'RSS at end':>11} {'growth':>9} {'fds':>9}")
     ok_rss, ok_fds = True, True
+    duration = max(s[0] for v in processes.values() for s in v)
     for name, samples in processes.items():
-        settled = [s for s in samples if s[0] >= SETTLE_S] or samples[-1:]
+        # from the first minute to before the end (the last sample may catch
+        # a process closing its files)
+        settled = [s for s in samples if SETTLE_S <= s[0] < duration] or samples[-1:]
         first, last = settled[0], settled[-1]
         growth = last[1] - first[1]
         fds = sorted({s[2] for s in settled})
@@ -52,20 +55,36 @@ def main() -> int:
         gaps["recorder: sensor samples missing"] = int(rec.group(4))
         gaps["recorder: commands missing"] = int(rec.group(6))
     restarts = log.count("restarted it with the same arguments")
+    # Each gap at the controller names the first tick after it and its age:
+    # older than the 16-sample input buffer means a stall overflowed it.
+    gap_lines = re.findall(r"sequence gap: the (\d+) samples before tick (\d+) never arrived; tick \d+ is ([\d.]+) ms old", log)
+    period_ms = 1000.0 / rate_hz
+    # ... or a stall of the plant: it then publishes the ticks it missed in
+    # a burst, fresh-stamped, faster than a relay may read its 16.
+    catch_ups = [(int(k), int(b)) for k, b in re.findall(r"late for tick (\d+): (\d+) ticks to catch up", log)]
+    def explained(tick, age_ms):
+        return age_ms >= 16 * period_ms - 1.0 or any(k <= tick <= k + b + 16 for k, b in catch_ups)
+    stalls = [{"lost": int(n), "tick": int(t), "age_ms": float(a), "explained": explained(int(t), float(a))}
+              for n, t, a in gap_lines]
     misses, trips = outcome.get("deadline_misses"), outcome.get("watchdog_trips")
-    figures.update(gaps=gaps, restarts=restarts, ticks=outcome.get("ticks"), deadline_misses=misses,
+    figures.update(gaps=gaps, controller_gaps=stalls, plant_catch_ups=catch_ups, restarts=restarts, ticks=outcome.get("ticks"), deadline_misses=misses,
                    late_commands=outcome.get("late_commands"), watchdog_trips=trips,
                    safe_ticks=outcome.get("safe_ticks"), timing=summary["timing"] if summary else None)
     print()
     for k, v in gaps.items():
         print(f"{k}: {v}")
+    print(f"plant stalls reported (woke >= 10 ticks late): {len(catch_ups)}")
+    for g in stalls:
+        print(f"  controller gap before tick {g['tick']}: {g['lost']} samples lost, the next {g['age_ms']} ms old"
+              f" ({'a stall overflowed a 16-sample input' if g['explained'] else 'UNEXPLAINED'})")
     print(f"ticks {outcome.get('ticks')}, deadline misses {misses}, late commands {outcome.get('late_commands')}, "
           f"watchdog trips {trips} ({outcome.get('safe_ticks')} safe ticks), restarts {restarts}")
     # A gap is explained by a restart (the process missed what came while it
-    # was down); nothing else should lose a sample (the buffers hold 16 and
-    # more, and a late command still arrives).
-    lost = sum(v or 0 for v in gaps.values())
-    ok_gaps = all(v is not None for v in gaps.values()) and (lost == 0 or restarts > 0)
+    # was down) or by a stall longer than an input buffer (16 samples at the
+    # relays; the newest win). The samples the relays lost are the ones the
+    # recorder misses: each loss at the controller must be a stall.
+    ok_gaps = all(v is not None for v in gaps.values()) and (
+        restarts > 0 or (all(g["explained"] for g in stalls) and len(stalls) == gaps["controller: sensor sequence gaps"]))
     verdicts = {
         f"RSS growth after the first minute < {GROWTH_LIMIT_KB} kB for every process": ok_rss,
         "constant fd count for every process": ok_fds,

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use models::Plant;
 use wire::PlantFile;
 use wire::bus::args::BusArgs;
+use wire::bus::message::check_capacity;
 use wire::cli::Failure;
 
 /// How the plant keeps time.
@@ -108,6 +109,7 @@ impl Args {
     /// Checks every flag and the plant file.
     pub fn setup(&self) -> Result<Setup, Failure> {
         let file = PlantFile::load(&self.plant)?;
+        check_capacity(&self.plant, file.dof(), file.inputs()).map_err(Failure::Input)?;
         let plant =
             Plant::try_from_file(&file).map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?;
         if self.rate == 0 || 1_000_000_000 % self.rate != 0 {

@@ -1,6 +1,6 @@
 //! Lockstep: publish tick k, sleep until command k arrives, integrate with
 //! it held over the tick. No clock: deterministic, and equal to the
-//! in-process loop.
+//! in-process loop, even across a restart of noise-proc.
 
 use std::time::{Duration, Instant};
 
@@ -67,6 +67,12 @@ fn await_command(
                 silence.as_secs_f64()
             )));
         }
-        ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)?;
+        // A consumer restarted after the measurement went out never saw it:
+        // offer it again after each silent wait. Every consumer drops a tick
+        // it has seen, and the noise is a function of the tick, so a
+        // restarted noise-proc sends the same sample again.
+        if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? {
+            ports.publish_measurement(run).map_err(Failure::failed)?;
+        }
     }
 }

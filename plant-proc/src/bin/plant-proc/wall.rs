@@ -49,6 +49,11 @@ impl Options {
     }
 }
 
+/// A wake-up this many ticks late is reported (a stall of the machine: the
+/// plant then runs the missed ticks back to back, faster than a relay's
+/// input of 16 samples may be read).
+const STALL_TICKS: u64 = 10;
+
 /// Runs `ticks` ticks on the wall clock.
 pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Result<(), Failure> {
     let rt = options.rt;
@@ -73,6 +78,7 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
     let mut pending: VecDeque<(u64, Command)> = VecDeque::with_capacity(256);
     let mut switches: Vec<Switch> = Vec::with_capacity(256);
     let mut watchdog = Watchdog::new(options.watchdog, options.after);
+    let mut reported_until = 0; // the last stall's catch-up, reported once
     let zero = [0.0; wire::bus::message::MAX_INPUTS];
     let t0 = os::monotonic_ns() + period;
     sleep_until(t0)?;
@@ -82,7 +88,16 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, options: &Options) -> Resul
         let deadline = start + period;
         sleep_until(deadline)?;
         let woke = os::monotonic_ns();
-        run.stats_mut().woke(woke.saturating_sub(deadline));
+        let late = woke.saturating_sub(deadline);
+        run.stats_mut().woke(late);
+        if late >= STALL_TICKS * period && k >= reported_until {
+            let behind = late / period;
+            wire::say!(
+                "plant-proc: woke {:.1} ms late for tick {k}: {behind} ticks to catch up in a burst (their commands are late)",
+                late as f64 / 1e6
+            );
+            reported_until = k + behind + 1;
+        }
         let mut on_time = false;
         let mut failure = None;
         ports
