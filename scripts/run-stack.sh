@@ -17,7 +17,7 @@
 #       [--watchdog TICKS] [--safe-state zero|hold] [--after-trip resume|stay] \
 #       [--restart controller,noise] [--max-restarts N] [--input-limit U] \
 #       [--fault-nan-from TICK] \
-#       [--record save:FILE.rrd|connect[:URL]|spawn|none]
+#       [--record save:FILE.rrd|stream:FILE.rrd|connect[:URL]|spawn|none]
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
 # build, brought up to date first.
@@ -83,10 +83,11 @@ rec_args=()
 case "$record" in
     none) ;;
     save:?*) rec_args=(--save "${record#save:}");;
+    stream:?*) rec_args=(--save "${record#stream:}" --no-footer);; # flat memory on long runs
     connect) rec_args=(--connect);;
     connect:?*) rec_args=(--connect "${record#connect:}");;
     spawn) rec_args=(--spawn);;
-    *) die "--record $record: use save:FILE.rrd, connect, connect:URL, spawn or none";;
+    *) die "--record $record: use save:FILE.rrd, stream:FILE.rrd, connect, connect:URL, spawn or none";;
 esac
 [ -z "$sample_time" ] && sample_time=$(awk -v r="$rate" 'BEGIN { if (r > 0) printf "%.9g", 1 / r; else print 0.001 }')
 

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Soak: the stack with the recorder (saving an .rrd) on the wall clock at
+# Soak: the stack with the recorder (streaming to an .rrd without a footer,
+# --record stream:FILE, so that its memory is flat) on the wall clock at
 # 1 kHz for 10 minutes: the paper's PDP on the pendulum with sensor noise.
 # Every INTERVAL seconds it samples each process's resident memory (VmRSS)
 # and open file descriptors from /proc; at the end it prints, per process,
@@ -47,7 +48,7 @@ echo "soak: $duration s at $rate Hz with the recorder, sampling every $interval 
 
 PDP_BIN=$PDP_BIN scripts/run-stack.sh --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
     --mode wall --rate "$rate" --duration "$duration" --initial 0.05,0.05 --noise-power "$noise" \
-    --domain "$domain" --summary "$out/summary.json" --record "save:$out/soak.rrd" 2> "$out/stack.log" &
+    --domain "$domain" --summary "$out/summary.json" --record "stream:$out/soak.rrd" 2> "$out/stack.log" &
 launcher=$!
 trap 'kill -TERM $launcher 2>/dev/null || true; wait $launcher 2>/dev/null || true; exit 130' INT TERM
 

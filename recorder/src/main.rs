@@ -38,6 +38,11 @@ struct Args {
     /// Write an .rrd file.
     #[arg(long, value_name = "FILE.rrd")]
     save: Option<PathBuf>,
+    /// With --save: no footer, so memory stays flat on long runs (the
+    /// footer's manifest of every chunk stays in memory until the end, about
+    /// 30 MB a minute at 1 kHz); `rerun rrd optimize` adds one afterwards.
+    #[arg(long)]
+    no_footer: bool,
     /// Start a viewer (`rerun` on PATH) and stream to it.
     #[arg(long)]
     spawn: bool,
@@ -77,6 +82,9 @@ fn run(args: &Args) -> Result<(), Failure> {
     let controller = args.controller.as_ref().map(|p| ControllerFile::load(p).map(|c| (p, c))).transpose()?;
     if let Some((path, c)) = &controller {
         c.check_fits(path, plant.dof(), plant.inputs())?;
+    }
+    if args.no_footer && args.save.is_none() {
+        return Err(Failure::input("--no-footer: only with --save FILE.rrd"));
     }
     if !(1..=1000).contains(&args.drain_every) || args.rate == 0 {
         return Err(Failure::input("--drain-every must be 1..1000 ms and --rate positive"));
@@ -167,7 +175,10 @@ fn run(args: &Args) -> Result<(), Failure> {
             break;
         }
         let received = recorder.counts().measurement.received;
-        if received > 0 && last_data.elapsed() >= PEER_CHECK && !nodes::is_alive(&domain, nodes::PLANT).unwrap_or(true)
+        if ended.is_none()
+            && received > 0
+            && last_data.elapsed() >= PEER_CHECK
+            && !nodes::is_alive(&domain, nodes::PLANT).unwrap_or(true)
         {
             result = Err(Failure::failed(format!(
                 "{}: gone without announcing the end of the run (after {received} measurements): closing the recording",
@@ -219,11 +230,10 @@ fn open_stream(args: &Args, recording_id: &str, layout: Blueprint) -> Result<Rec
         if path.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             return Err(Failure::input(format!("--save {}: its folder does not exist", path.display())));
         }
-        // No footer: its manifest of every chunk stays in memory until the
-        // end (rerun #12623), about 30 MB a minute at 1 kHz, which a soak of
-        // the recorder shows. The file is complete without it, and
-        // `rerun rrd optimize` adds one.
-        let sink = FileSink::with_options(path, FileSinkOptions { write_footer: false })
+        // The footer's manifest grows without bound (rerun #12623): a soak
+        // of the recorder showed 30 MB a minute. Without it the file is
+        // complete, but tools that index it (`rerun rrd verify`) refuse it.
+        let sink = FileSink::with_options(path, FileSinkOptions { write_footer: !args.no_footer })
             .map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())))?;
         return builder.set_sinks((sink,)).map_err(|e| Failure::failed(format!("--save {}: {e}", path.display())));
     }

@@ -80,8 +80,20 @@ impl Decoded {
 
 #[test]
 fn a_lockstep_recording_holds_every_tick_of_the_reference_loop() {
+    check_recording("save");
+}
+
+/// `--record stream:FILE`: the same data, without the footer (flat memory
+/// on long runs).
+#[test]
+fn a_streamed_recording_without_footer_holds_the_same() {
+    check_recording("stream");
+}
+
+/// A lockstep run recorded through `--record SINK:FILE`, decoded.
+fn check_recording(sink: &str) {
     let s = dip(3.0);
-    let run = launch(&s, "lockstep", &["--record", "save:{dir}/run.rrd"]);
+    let run = launch(&s, "lockstep", &["--record", &format!("{sink}:{{dir}}/run.rrd")]);
     let rrd = run.dir.join("run.rrd");
     let keep = run.dir.clone();
     let done = run.finish(true);
@@ -119,8 +131,11 @@ fn a_lockstep_recording_holds_every_tick_of_the_reference_loop() {
     assert!(events.iter().any(|e| e == "run end after 3000 ticks"), "{events:?}");
     assert!(decoded.of("run").count() > 0, "run metadata");
 
-    // Where the Rerun CLI is installed, it must accept the file too.
-    if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output() {
+    // Where the Rerun CLI is installed, it must accept the file too (it
+    // checks the footer, which a streamed file does not have).
+    if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output()
+        && sink == "save"
+    {
         assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
     }
     let _ = std::fs::remove_dir_all(&keep);
@@ -159,11 +174,12 @@ fn killing_the_recorder_leaves_the_loop_unaffected() {
 fn bad_recorder_input_is_one_line_and_status_2() {
     let recorder = stack_tests::stack::bin_dir().join("recorder");
     let plant = reference::root().join("plants/dip-cart.toml");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&[], "--connect"),
         (&["--save", "/nonexistent/dir/run.rrd"], "--save /nonexistent/dir/run.rrd: its folder does not exist"),
         (&["--save", "x.rrd", "--domain", "a/b"], "--domain"),
         (&["--save", "x.rrd", "--spawn"], "cannot be used with"),
+        (&["--connect", "--no-footer"], "--save"),
     ];
     for (flags, expected) in cases {
         let out = Command::new(&recorder).arg("--plant").arg(&plant).args(flags).output().expect("recorder");

@@ -230,3 +230,23 @@ fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
     assert_nothing_left(&domain);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Lockstep has no clock, so a restart only pauses it: kill -9 of noise-proc
+/// and its restart leave the run bit for bit the undisturbed one (the plant
+/// offers the waiting tick again, and the noise is a function of the tick).
+#[test]
+fn a_killed_noise_injector_in_lockstep_is_restarted_and_the_run_is_unchanged() {
+    let mut s = Scenario::pendulum_pdp(60.0);
+    s.noise_power = 1e-9;
+    let launched = launch(&s, "lockstep", &["--restart", "noise"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = pid_of("noise-proc", &launched.domain).expect("noise-proc running");
+    sigkill(pid);
+    let finished = launched.finish(false);
+    let stderr = finished.stderr();
+    assert_eq!(finished.output.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("noise ended with status 137: restarted it"), "killed mid-run: {stderr}");
+    let (trace, outcome) = stack_tests::reference::run(&s);
+    assert_eq!(finished.outcome(), &serde_json::to_value(&outcome).expect("JSON"), "{stderr}");
+    assert!(finished.trace.as_deref() == Some(trace.as_str()), "the trace differs from the undisturbed run");
+}

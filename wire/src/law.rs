@@ -38,10 +38,25 @@ pub enum LawError {
         /// `tau * rate`.
         ticks: f64,
     },
+    /// The delay line would be longer than [`MAX_TAPS`].
+    #[error("tau = {tau} s is {ticks} ticks at {rate_hz} Hz: the delay line holds at most {MAX_TAPS} ticks")]
+    DelayTooLong {
+        /// The delay, s.
+        tau: f64,
+        /// The rate, Hz.
+        rate_hz: f64,
+        /// `tau * rate`.
+        ticks: f64,
+    },
     /// The file has neither a `[pdp]` nor an `[lqr]` table.
     #[error("controller file has no law")]
     NoLaw,
 }
+
+/// The longest delay line, in ticks (1000 s at 1 kHz; 8 MB per
+/// coordinate), so that a mistyped delay is refused rather than exhausting
+/// memory.
+pub const MAX_TAPS: usize = 1_000_000;
 
 /// A controller file's law with its state (the delay line).
 #[derive(Debug, Clone)]
@@ -68,6 +83,9 @@ impl ControlLaw {
                 let ticks = pdp.tau_s * rate_hz;
                 let whole = ticks.round().max(1.0);
                 let fractional = (ticks - whole).abs() > 1e-6 * ticks.max(1.0);
+                if !(whole <= MAX_TAPS as f64) {
+                    return Err(LawError::DelayTooLong { tau: pdp.tau_s, rate_hz, ticks });
+                }
                 if fractional && rounding == DelayRounding::Refuse {
                     return Err(LawError::FractionalDelay { tau: pdp.tau_s, rate_hz, ticks });
                 }
@@ -170,7 +188,7 @@ mod tests {
 
     fn pdp(tau_s: f64) -> ControllerFile {
         let text = format!(
-            "plant = \"x\"\ndof = 1\ninputs = 1\n[pdp]\ntau_s = {tau_s}\nposition_gain = [[2.0]]\ndelayed_gain = [[10.0]]\n"
+            "plant = \"x\"\ndof = 1\ninputs = 1\n[pdp]\ntau_s = {tau_s:?}\nposition_gain = [[2.0]]\ndelayed_gain = [[10.0]]\n"
         );
         ControllerFile::from_toml_str("c.toml", &text).expect("valid")
     }
@@ -210,6 +228,20 @@ mod tests {
         assert!(matches!(err, LawError::FractionalDelay { .. }), "{err}");
         let law = ControlLaw::new(&pdp(0.0026), 1000.0, DelayRounding::Nearest).expect("rounded");
         assert_eq!(law.taps(), Some(3));
+    }
+
+    /// A mistyped delay (a year, or 1e300 s) is refused before the delay
+    /// line is allocated; the longest allowed one is built.
+    #[test]
+    fn a_delay_line_beyond_max_taps_is_refused() {
+        for tau in [3.15e7, 1e300] {
+            for rounding in [DelayRounding::Refuse, DelayRounding::Nearest] {
+                let err = ControlLaw::new(&pdp(tau), 1000.0, rounding).expect_err("too long");
+                assert!(matches!(err, LawError::DelayTooLong { .. }), "{err}");
+            }
+        }
+        let longest = ControlLaw::new(&pdp(MAX_TAPS as f64 / 1000.0), 1000.0, DelayRounding::Refuse).expect("law");
+        assert_eq!(longest.taps(), Some(MAX_TAPS));
     }
 
     #[test]

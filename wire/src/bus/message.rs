@@ -10,6 +10,19 @@ pub const MAX_COORDINATES: usize = 8;
 /// The most inputs a message can carry.
 pub const MAX_INPUTS: usize = 8;
 
+/// Checks that a plant of `dof` coordinates and `inputs` inputs (from the
+/// file `path`) fits in the messages; the reason in one line when not. The
+/// designer takes larger plants; the stack's processes refuse them at start.
+pub fn check_capacity(path: &std::path::Path, dof: usize, inputs: usize) -> Result<(), String> {
+    if dof > MAX_COORDINATES || inputs > MAX_INPUTS {
+        return Err(format!(
+            "{}: {dof} coordinates and {inputs} inputs: the bus carries at most {MAX_COORDINATES} coordinates and {MAX_INPUTS} inputs",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
 /// `StateSample::flags`: the last sample of the run; no command is expected
 /// for it, and consumers exit after it.
 pub const FLAG_END_OF_RUN: u32 = 1;

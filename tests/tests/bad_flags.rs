@@ -1,0 +1,116 @@
+//! Bad flags of every stack program and script: one line naming the flag,
+//! exit status 2, no panic, nothing started. (Domains, plant-proc's run
+//! flags and `--cpu` are in `bad_input.rs`.)
+
+use std::process::Command;
+
+use stack_tests::reference::root;
+use stack_tests::stack::{bin_dir, launcher_refusing};
+
+/// `program` (a binary of this build, or a script under `scripts/`) with
+/// `args`: status 2, one line starting with `prefix`, `want` in it.
+fn refused(program: &str, args: &[&str], prefix: &str, want: &str) {
+    let out = if program.ends_with(".sh") {
+        Command::new("bash").arg(root().join("scripts").join(program)).args(args).env("PDP_BIN", bin_dir()).output()
+    } else {
+        Command::new(bin_dir().join(program)).args(args).output()
+    }
+    .expect(program);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{program} {args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{program} {args:?}: one line: {err}");
+    assert!(err.starts_with(prefix) && err.contains(want) && !err.contains("panicked"), "{program} {args:?}: {err}");
+}
+
+#[test]
+fn timeouts_of_every_bus_program_must_be_positive_seconds() {
+    let plant = root().join("plants/dip-cart.toml").display().to_string();
+    let controller = root().join("controllers/dip-cart-lqr.toml").display().to_string();
+    let programs: [(&str, Vec<&str>); 3] = [
+        ("noise-proc", vec![]),
+        ("controller-proc", vec!["--plant", &plant, "--controller", &controller, "--rate=1000"]),
+        ("plant-proc", vec!["--plant", &plant, "--rate=1000", "--duration=1", "--mode=wall", "--initial=0,0"]),
+    ];
+    for (program, base) in programs {
+        for (flag, value, shown) in
+            [("--startup-timeout", "0", "0"), ("--silence-timeout", "nan", "NaN"), ("--silence-timeout", "-1", "-1")]
+        {
+            let arg = format!("{flag}={value}");
+            let args: Vec<&str> = base.iter().copied().chain([arg.as_str(), "--domain=t-bad-flags"]).collect();
+            refused(program, &args, &format!("{program}: {flag} {shown}"), "positive number of seconds");
+        }
+    }
+}
+
+#[test]
+fn flags_of_noise_proc_controller_proc_and_plant_proc() {
+    let plant = root().join("plants/dip-cart.toml").display().to_string();
+    let controller = root().join("controllers/dip-cart-pdp-paper.toml").display().to_string();
+    for (args, want) in [
+        (vec!["--position-noise-power=-1"], "--position-noise-power -1: must be a finite number >= 0"),
+        (vec!["--velocity-noise-power=nan"], "--velocity-noise-power NaN"),
+        (vec!["--sample-time=0"], "--sample-time 0"),
+        (vec!["--sample-time=1e-7"], "must be at least 1 us"),
+        (vec!["--seed=x"], "--seed"),
+    ] {
+        refused("noise-proc", &args, "noise-proc: ", want);
+    }
+    let base = ["--plant", plant.as_str(), "--controller", controller.as_str()];
+    for (args, want) in [
+        (vec!["--rate=0"], "--rate 0"),
+        (vec!["--rate=1000", "--saturation=0"], "--saturation 0: must be a positive number"),
+        (vec!["--rate=1000", "--saturation=nan"], "--saturation NaN"),
+        (vec!["--rate=1000", "--velocity=guess"], "--velocity"),
+        (vec!["--rate=1000", "--fault-nan-from=-3"], "--fault-nan-from"),
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(args).collect();
+        refused("controller-proc", &args, "controller-proc: ", want);
+    }
+    let base = ["--plant", plant.as_str(), "--mode=wall", "--initial=0,0"];
+    for (args, want) in [
+        (vec!["--rate=0", "--duration=1"], "--rate 0"),
+        (vec!["--rate=1000", "--duration=0.0001"], "shorter than one tick"),
+        (vec!["--rate=1000", "--duration=1", "--substeps=0"], "--substeps 0"),
+        (
+            vec!["--rate=1000", "--duration=1", "--summary=/no/such/dir/s.json"],
+            "--summary /no/such/dir/s.json: its folder",
+        ),
+        (vec!["--rate=1000", "--duration=1", "--input-limit=0"], "--input-limit 0: must be a positive number"),
+        (vec!["--rate=1000", "--duration=1", "--watchdog=-1"], "--watchdog"),
+        (vec!["--rate=1000", "--duration=1", "--safe-state=brake"], "--safe-state"),
+        (vec!["--rate=1000", "--duration=1", "--after-trip=maybe"], "--after-trip"),
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(args).collect();
+        refused("plant-proc", &args, "plant-proc: ", want);
+    }
+}
+
+#[test]
+fn flags_of_the_launcher_and_the_domain_tool() {
+    for (args, want) in [
+        (vec!["--restart", "plant"], "run-stack: --restart plant"),
+        (vec!["--max-restarts", "x"], "run-stack: --max-restarts x"),
+        (vec!["--domain", &"d".repeat(33)], "run-stack: --domain"),
+        (vec!["--bogus", "1"], "run-stack: unknown option --bogus"),
+        (vec!["--record", "stream:"], "run-stack: --record stream:"),
+        (vec!["--seed"], "run-stack: --seed: needs a value"),
+    ] {
+        let out = launcher_refusing(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with(want) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+    }
+    refused("run-stack.sh", &["--mode", "wall"], "run-stack: --plant is required", "");
+    for action in ["files", "clean"] {
+        refused("pdp-domain", &[action, "--domain", "../x"], "pdp-domain: --domain", "not allowed");
+    }
+    refused("raw-chain", &["--domain", "a b", "forward"], "raw-chain: --domain", "not allowed");
+    for (script, args, want) in [
+        ("soak.sh", vec!["--duration", "x"], "soak: --duration x"),
+        ("soak.sh", vec!["--rate", "0"], "soak: --rate 0"),
+        ("fuzz.sh", vec!["--seconds", "0"], "fuzz: --seconds 0"),
+        ("fuzz.sh", vec!["--targets", "nope"], "fuzz: --targets: no fuzz target nope"),
+    ] {
+        refused(script, &args, want, "");
+    }
+}
