@@ -2,8 +2,9 @@
 # Fuzzes the plant-file and controller-file parsers and validators
 # (fuzz/fuzz_targets/*.rs) with cargo-fuzz (libFuzzer, AddressSanitizer) for
 # SECONDS each, starting from the repository's own files, and prints each
-# target's executions and the corpus it grew. A crash stops with the input
-# saved under DIR/artifacts/TARGET/ and exit status 1. Needs a nightly
+# target's executions and the corpus it grew. A crash ends that target with
+# the input saved under DIR/artifacts/TARGET/, and the script then exits 1
+# (after the other targets). Needs a nightly
 # toolchain (rustup); installs cargo-fuzz from crates.io if missing.
 #
 #   scripts/fuzz.sh [--seconds 60] [--targets plant_file,controller_file] [--out DIR]
@@ -49,6 +50,9 @@ for t in ${targets//,/ }; do
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$out/$t.log" | tail -1)
     if [ "$rc" -eq 0 ]; then
         echo "fuzz: $t: no crash in $seconds s: ${execs:-?} executions (${rate:-?}/s), corpus $(find "$corpus" -type f | wc -l) inputs" >&2
+    elif grep -q '^error' "$out/$t.log"; then
+        echo "fuzz: $t: the build failed; see $out/$t.log" >&2
+        status=1
     else
         echo "fuzz: $t: FAILED (status $rc) after ${execs:-?} executions; input in $artifacts; log $out/$t.log:" >&2
         grep -E 'panicked|ERROR|SUMMARY' "$out/$t.log" | head -5 >&2 || true

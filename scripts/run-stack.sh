@@ -4,7 +4,9 @@
 # PID) when the run ends, when one of them fails, or on Ctrl-C. With
 # --restart, a listed process that dies while the plant runs is started again
 # with the same arguments (at most --max-restarts times each; never after
-# exit status 2, bad input). Afterwards the domain's iceoryx2 files are
+# exit status 2, bad input). After a death the launcher first gives the
+# plant's watchdog time to reach its safe state (W + 20 ticks, at least
+# 0.1 s), then restarts the process or stops the set. Afterwards the domain's iceoryx2 files are
 # removed and checked gone. Exit status: 0 if every process succeeded (or
 # was restarted); otherwise the first failing process's status (2 for bad
 # input). A recorder that dies mid-run only costs the recording.
@@ -24,7 +26,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
@@ -89,6 +91,9 @@ case "$record" in
     spawn) rec_args=(--spawn);;
     *) die "--record $record: use save:FILE.rrd, stream:FILE.rrd, connect, connect:URL, spawn or none";;
 esac
+wd_ticks=20
+for f in "${watchdog[@]}"; do case "$f" in --watchdog=*) wd_ticks=${f#--watchdog=};; esac; done
+grace=$(awk -v w="$wd_ticks" -v r="$rate" 'BEGIN { g = 0.1; if (r + 0 > 0) g = (w + 20) / r; if (g < 0.1) g = 0.1; printf "%.3f", g }')
 [ -z "$sample_time" ] && sample_time=$(awk -v r="$rate" 'BEGIN { if (r > 0) printf "%.9g", 1 / r; else print 0.001 }')
 
 if [ -z "${PDP_BIN:-}" ]; then
@@ -125,7 +130,7 @@ restart_due() {
     [ "$2" -ne 0 ] && [ "$2" -ne 2 ] && [ "$stopping" = 0 ] && [ "$interrupted" = 0 ] || return 1
     [[ ",$restart," == *",$1,"* ]] && [ "${restarts[$1]:-0}" -lt "$max_restarts" ] || return 1
     local state=
-    [ -z "${done_[plant]:-}" ] && read -r _ _ state _ <"/proc/${pid_of[plant]}/stat" 2>/dev/null
+    [ -z "${done_[plant]:-}" ] && read -r _ _ state _ 2>/dev/null <"/proc/${pid_of[plant]}/stat"
     [ -n "$state" ] && [ "$state" != Z ] # the plant runs (a zombie has ended)
 }
 
@@ -162,6 +167,7 @@ while [ ${#done_[@]} -lt ${#names[@]} ]; do
         set -e
         if restart_due "$n" "$rc"; then
             restarts[$n]=$(( ${restarts[$n]:-0} + 1 ))
+            sleep "$grace" || true # the plant reaches its safe state first
             spawn "$n"
             echo "run-stack: $n ended with status $rc: restarted it with the same arguments as pid ${pid_of[$n]} (${restarts[$n]} of $max_restarts)" >&2
             continue
@@ -172,6 +178,8 @@ while [ ${#done_[@]} -lt ${#names[@]} ]; do
         elif [ "$rc" -ne 0 ] && [ "$status" -eq 0 ]; then
             status=$rc
             [ "$interrupted" = 1 ] || echo "run-stack: $n failed (status $rc): stopping the set" >&2
+            # a dead peer: the plant's watchdog reaches its safe state first
+            [ "$n" = plant ] || [ "$stopping" = 1 ] || [ "$interrupted" = 1 ] || sleep "$grace" || true
             stop_all
         fi
     done

@@ -8,14 +8,16 @@
 # fd counts seen, and the run's sequence gaps, misses and watchdog trips
 # (from the summary and the processes' closing lines), with a verdict on
 # each criterion: RSS growth after the first minute under 1 MB, a constant
-# fd count, no sequence gap that a restart or a miss does not explain.
+# fd count (both judged from the second minute on, so the run must be
+# longer than that), and no sequence gap that a stall of the plant or an
+# overflowing input does not explain.
 # Samples in DIR/samples.csv, figures in DIR/soak.json.
 #
 #   scripts/soak.sh [--duration S] [--interval S] [--rate HZ] [--noise-power P] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "soak: $*" >&2; exit 2; }
 
 duration=600 interval=10 rate=1000 noise=1e-9 out=out/soak
@@ -33,7 +35,7 @@ while [ $# -gt 0 ]; do
 done
 positive() { awk -v x="$1" 'BEGIN { exit !(x ~ /^[0-9.e+-]+$/ && x + 0 > 0) }'; }
 positive "$duration" || die "--duration $duration: a number of seconds > 0"
-positive "$interval" || die "--interval $interval: a number of seconds > 0"
+case "$interval" in ""|*[!0-9]*|0) die "--interval $interval: a whole number of seconds >= 1";; esac
 positive "$noise" || [ "$noise" = 0 ] || die "--noise-power $noise: a number >= 0"
 case "$rate" in ""|*[!0-9]*|0) die "--rate $rate: a whole number of Hz";; esac
 
@@ -50,7 +52,10 @@ PDP_BIN=$PDP_BIN scripts/run-stack.sh --plant plants/dip-cart.toml --controller 
     --mode wall --rate "$rate" --duration "$duration" --initial 0.05,0.05 --noise-power "$noise" \
     --domain "$domain" --summary "$out/summary.json" --record "stream:$out/soak.rrd" 2> "$out/stack.log" &
 launcher=$!
-trap 'kill -TERM $launcher 2>/dev/null || true; wait $launcher 2>/dev/null || true; exit 130' INT TERM
+# The launcher stops its set on SIGTERM; stop it whenever this script ends early.
+stop_launcher() { kill -TERM "$launcher" 2>/dev/null || true; wait "$launcher" 2>/dev/null || true; }
+trap 'stop_launcher; exit 130' INT TERM
+trap stop_launcher EXIT
 
 # The set's PIDs, from the launcher's line (it prints it once all started).
 pids=
@@ -85,5 +90,5 @@ set +e
 wait "$launcher"
 status=$?
 set -e
-trap - INT TERM
+trap - INT TERM EXIT
 python3 scripts/lib/soak-table.py "$out" "$status" "$rate"

@@ -23,6 +23,7 @@ pub struct RunStats {
     sequence_gaps: u64,
     rejected_commands: u64,
     clamped_commands: u64,
+    last_clamped: Option<u64>,
     watchdog_trips: u64,
     safe_ticks: u64,
     first_trip_tick: Option<u64>,
@@ -127,6 +128,7 @@ impl RunStats {
             sequence_gaps: 0,
             rejected_commands: 0,
             clamped_commands: 0,
+            last_clamped: None,
             watchdog_trips: 0,
             safe_ticks: 0,
             first_trip_tick: None,
@@ -170,10 +172,14 @@ impl RunStats {
         self.rejected_commands
     }
 
-    /// A command that was clamped to the input limit; returns how many so far.
-    pub fn clamped(&mut self) -> u64 {
+    /// The command for tick `seq` was clamped to the input limit; returns
+    /// how many so far, and whether it starts a run of clamped ticks (the
+    /// previous tick's was not).
+    pub fn clamped(&mut self, seq: u64) -> (u64, bool) {
         self.clamped_commands += 1;
-        self.clamped_commands
+        let starts = self.last_clamped.is_none_or(|last| seq > last + 1);
+        self.last_clamped = Some(seq);
+        (self.clamped_commands, starts)
     }
 
     /// The watchdog tripped at tick `tick`.
@@ -276,5 +282,15 @@ mod tests {
         // 3 significant digits: within 0.1%.
         assert!((t.loop_latency.max_us - 40.0).abs() < 0.05, "{:?}", t.loop_latency);
         assert!((t.loop_latency.p50_us - 20.0).abs() < 0.05, "{:?}", t.loop_latency);
+    }
+
+    /// Clamps are all counted; only the first of consecutive clamped ticks
+    /// starts a run (and so an event).
+    #[test]
+    fn clamped_ticks_count_and_runs_start_after_a_break() {
+        let mut s = RunStats::new(1, 1, 0);
+        let starts: Vec<bool> = [3, 4, 5, 9, 10, 12].into_iter().map(|k| s.clamped(k).1).collect();
+        assert_eq!(starts, [true, false, false, true, false, true]);
+        assert_eq!(s.outcome(&["x".into()], &[0.0], [0.0, 1.0]).clamped_commands, 6);
     }
 }

@@ -131,12 +131,15 @@ fn check_recording(sink: &str) {
     assert!(events.iter().any(|e| e == "run end after 3000 ticks"), "{events:?}");
     assert!(decoded.of("run").count() > 0, "run metadata");
 
-    // Where the Rerun CLI is installed, it must accept the file too (it
-    // checks the footer, which a streamed file does not have).
-    if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output()
-        && sink == "save"
-    {
-        assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
+    // Where the Rerun CLI is installed, it must accept the saved file too;
+    // it refuses a streamed one for the missing footer.
+    if let Ok(out) = Command::new("rerun").args(["rrd", "verify"]).arg(&rrd).output() {
+        let text = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
+        if sink == "save" {
+            assert!(out.status.success(), "rerun rrd verify: {text}");
+        } else {
+            assert!(text.contains("Missing RRD footer"), "rerun rrd verify: {text}");
+        }
     }
     let _ = std::fs::remove_dir_all(&keep);
 }

@@ -22,12 +22,14 @@ def main() -> int:
         processes.setdefault(r["process"], []).append((float(r["t_s"]), int(r["rss_kb"]), int(r["fds"])))
     figures = {"launcher_status": status, "processes": {}}
     print(f"\n{'process':<12} {'samples':>7} {'RSS at 1 min':>13} {'RSS at end':>11} {'growth':>9} {'fds':>9}")
-    ok_rss, ok_fds = True, True
+    ok_rss, ok_fds, judged = True, True, True
     duration = max(s[0] for v in processes.values() for s in v)
     for name, samples in processes.items():
         # from the first minute to before the end (the last sample may catch
         # a process closing its files)
-        settled = [s for s in samples if SETTLE_S <= s[0] < duration] or samples[-1:]
+        settled = [s for s in samples if SETTLE_S <= s[0] < duration]
+        judged &= len(settled) >= 2
+        settled = settled or samples[-1:]
         first, last = settled[0], settled[-1]
         growth = last[1] - first[1]
         fds = sorted({s[2] for s in settled})
@@ -83,11 +85,18 @@ def main() -> int:
     # was down) or by a stall longer than an input buffer (16 samples at the
     # relays; the newest win). The samples the relays lost are the ones the
     # recorder misses: each loss at the controller must be a stall.
+    # Every sample the controller lost is a command the recorder misses, and
+    # each of its gaps is one the plant sees in the commands.
+    lost = sum(g["lost"] for g in stalls)
+    consistent = (len(stalls) == gaps["controller: sensor sequence gaps"] == gaps["plant: command sequence gaps"]
+                  and lost == gaps.get("recorder: commands missing"))
     ok_gaps = all(v is not None for v in gaps.values()) and (
-        restarts > 0 or (all(g["explained"] for g in stalls) and len(stalls) == gaps["controller: sensor sequence gaps"]))
+        restarts > 0 or (all(g["explained"] for g in stalls) and consistent))
+    if not judged:
+        print(f"(memory and descriptors are judged from {SETTLE_S:.0f} s on: run longer than {SETTLE_S + 20:.0f} s)")
     verdicts = {
-        f"RSS growth after the first minute < {GROWTH_LIMIT_KB} kB for every process": ok_rss,
-        "constant fd count for every process": ok_fds,
+        f"RSS growth after the first minute < {GROWTH_LIMIT_KB} kB for every process": ok_rss and judged,
+        "constant fd count for every process": ok_fds and judged,
         "no unexplained sequence gap": ok_gaps,
         "the run completed (launcher status 0)": status == 0 and bool(summary and summary.get("completed")),
     }

@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use wire::bus::message::{EventKind, PlantEvent};
-use wire::bus::port::EVENTS;
+use wire::bus::port::{EVENTS, MEASUREMENT};
 use wire::bus::{Bus, Domain, Inlet, os};
 
 /// The PID of the live process of `program` (a binary name) in `domain`.
@@ -29,6 +29,19 @@ pub fn sigkill(pid: i32) -> u64 {
     os::monotonic_ns()
 }
 
+/// Waits until the plant of `domain` has published a measurement (joining
+/// the domain for as long as that takes); panics after `timeout`.
+pub fn first_measurement(domain: &str, timeout: Duration) {
+    let domain = Domain::new(domain).expect("test domain");
+    let bus = Bus::join(&domain, "test-first-measurement").expect("join the domain");
+    let inlet = bus.inlet(MEASUREMENT, 1).expect("measurement inlet");
+    let start = Instant::now();
+    while inlet.drain(|_| {}).expect("drain") == 0 {
+        assert!(start.elapsed() < timeout, "no measurement in {timeout:?}");
+        inlet.wait(Duration::from_millis(20)).expect("wait");
+    }
+}
+
 /// A subscriber to a domain's plant events (it joins the domain as a
 /// process of its own: drop it before the launcher cleans the domain).
 pub struct EventWatch {
@@ -47,14 +60,19 @@ impl EventWatch {
         Self { inlet, _bus: bus, seen: Vec::new() }
     }
 
-    /// Collects events until one of `kind` comes after tick `after`
+    /// Collects events until one of `kind` for which `wanted` holds comes
     /// (returned), or `timeout` passes (`None`).
-    pub fn until(&mut self, kind: EventKind, after: u64, timeout: Duration) -> Option<PlantEvent> {
+    pub fn until(
+        &mut self,
+        kind: EventKind,
+        wanted: impl Fn(&PlantEvent) -> bool,
+        timeout: Duration,
+    ) -> Option<PlantEvent> {
         let start = Instant::now();
         while start.elapsed() < timeout {
             self.inlet.wait(Duration::from_millis(20)).expect("wait for events");
             self.inlet.drain(|e| self.seen.push(*e)).expect("drain events");
-            if let Some(e) = self.seen.iter().find(|e| e.kind() == Some(kind) && e.seq >= after) {
+            if let Some(e) = self.seen.iter().find(|e| e.kind() == Some(kind) && wanted(e)) {
                 return Some(*e);
             }
         }

@@ -80,11 +80,12 @@ impl Finished {
     }
 }
 
-/// A launcher started by [`launch`], not yet finished.
+/// A launcher started by [`launch`], not yet finished. Dropped unfinished
+/// (a test that panicked), it stops the launcher, which stops its set.
 #[derive(Debug)]
 pub struct Launched {
-    /// The launcher process.
-    pub child: Child,
+    /// The launcher process (until [`Launched::finish`]).
+    child: Option<Child>,
     /// The domain it runs in.
     pub domain: String,
     /// Its scratch folder (summary, trace, recordings).
@@ -130,21 +131,22 @@ fn start(s: &Scenario, mode: &str, extra: &[&str], one: Option<MutexGuard<'stati
         .stderr(Stdio::piped())
         .spawn()
         .expect("run-stack.sh");
-    Launched { child, domain, dir, _one: one }
+    Launched { child: Some(child), domain, dir, _one: one }
 }
 
 impl Launched {
     /// Waits for the launcher, reads the summary and trace, removes the
     /// scratch folder unless `keep`, and checks that no process and no
     /// iceoryx2 file of the domain is left.
-    pub fn finish(self, keep: bool) -> Finished {
-        let output = self.child.wait_with_output().expect("run-stack.sh");
+    pub fn finish(mut self, keep: bool) -> Finished {
+        let child = self.child.take().expect("not finished yet");
+        let output = child.wait_with_output().expect("run-stack.sh");
         let read = |name: &str| std::fs::read_to_string(self.dir.join(name)).ok();
         let finished = Finished {
             summary: read("summary.json").map(|t| serde_json::from_str(&t).expect("summary JSON")),
             trace: read("trace.csv"),
             output,
-            domain: self.domain,
+            domain: self.domain.clone(),
         };
         if !keep {
             let _ = std::fs::remove_dir_all(&self.dir);
@@ -153,6 +155,15 @@ impl Launched {
             panic!("{left}\nlauncher said:\n{}", finished.stderr());
         }
         finished
+    }
+}
+
+impl Drop for Launched {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+            let _ = child.wait();
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use stack_tests::reference::root;
-use stack_tests::stack::bin_dir;
+use stack_tests::stack::{assert_nothing_left, bin_dir};
 
 /// Runs `program` with `args` and checks the refusal: status 2, one line
 /// starting with the program's name, every fragment of `wants`, no panic.
@@ -81,6 +81,7 @@ fn broken_controller_files_are_refused_naming_the_field() {
     );
     let args = ["--plant", &show(&root().join(DIP)), "--controller", "no/such/controller.toml", "--rate=1000"];
     refused("controller-proc", &args.map(String::from), &["no/such/controller.toml", "cannot read"]);
+    assert_nothing_left("t-bad-files"); // refused before joining the bus
 }
 
 #[test]
@@ -111,7 +112,7 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
     ] {
         let stack = ["--rate=1000", "--duration=1", "--mode=lockstep"].map(String::from);
         let initial =
-            format!("--initial={}", if plant.ends_with("nine.toml") { vec!["0"; 9].join(",") } else { "0".into() });
+            format!("--initial={}", if plant.ends_with("nine.toml") { ["0"; 9].join(",") } else { "0".into() });
         let plant_args: Vec<String> =
             ["--plant".to_owned(), plant.clone()].into_iter().chain(stack).chain([initial]).collect();
         refused("plant-proc", &plant_args, &wants);
@@ -120,4 +121,5 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
         let args = ["--plant", &plant, "--save", &show(&std::env::temp_dir().join("never.rrd"))].map(String::from);
         refused("recorder", &args, &wants);
     }
+    assert_nothing_left("t-bad-files");
 }

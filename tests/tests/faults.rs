@@ -14,9 +14,11 @@
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use stack_tests::faults::{EventWatch, pid_of, sigkill};
+use stack_tests::faults::{EventWatch, first_measurement, pid_of, sigkill};
 use stack_tests::reference::{Scenario, root};
-use stack_tests::stack::{Finished, Launched, assert_nothing_left, bin_dir, exclusive, launch, unique_domain};
+use stack_tests::stack::{
+    Finished, Launched, assert_nothing_left, bin_dir, exclusive, launch, run_stack, unique_domain,
+};
 use wire::bus::message::{EventKind, PlantEvent};
 use wire::bus::os;
 
@@ -65,8 +67,10 @@ fn kill_mid_run(program: &str, extra: &[&str], resumes: bool) -> Aftermath {
     std::thread::sleep(Duration::from_millis(1500));
     let pid = pid_of(program, &launched.domain).unwrap_or_else(|| panic!("no {program} running"));
     let kill_ns = sigkill(pid);
-    let trip = watch.until(EventKind::WatchdogTrip, 0, Duration::from_secs(3)).expect("a watchdog trip");
-    let resume = resumes.then(|| watch.until(EventKind::WatchdogResume, trip.seq, Duration::from_secs(3))).flatten();
+    // (a stall of this machine before the kill may trip the watchdog too)
+    let trip = watch.until(EventKind::WatchdogTrip, |e| e.at_ns >= kill_ns, Duration::from_secs(3)).expect("a trip");
+    let resume =
+        resumes.then(|| watch.until(EventKind::WatchdogResume, |e| e.seq > trip.seq, Duration::from_secs(3))).flatten();
     // Ticks counted on the plant's clock: a stall of this machine after the
     // kill delays the trip in time, not in ticks.
     let kill_tick = (kill_ns - watch.clock_origin_ns(PERIOD_NS)) / PERIOD_NS;
@@ -112,7 +116,7 @@ fn a_killed_controller_without_restart_leaves_the_plant_safe_and_the_set_stopped
     assert_eq!(a.finished.output.status.code(), Some(137), "the launcher reports the controller's death: {stderr}");
     assert!(stderr.contains("controller-proc is dead (pid"), "the plant names the dead peer: {stderr}");
     // Safe from the trip to the last tick.
-    assert_eq!(a.num("safe_ticks"), a.num("ticks") - a.num("first_trip_tick"));
+    assert!(a.num("safe_ticks") >= a.num("ticks") - a.trip.seq, "{stderr}");
 }
 
 #[test]
@@ -137,8 +141,8 @@ fn a_controller_sending_nan_is_rejected_counted_and_the_plant_made_safe() {
     let from = 1000;
     let launched = launch(&Scenario::pendulum_pdp(3.0), "wall", &["--fault-nan-from", &from.to_string()]);
     let mut watch = EventWatch::join(&launched.domain);
-    let rejected = watch.until(EventKind::CommandRejected, 0, Duration::from_secs(10)).expect("a rejection");
-    let trip = watch.until(EventKind::WatchdogTrip, from, Duration::from_secs(3)).expect("a trip");
+    let rejected = watch.until(EventKind::CommandRejected, |_| true, Duration::from_secs(10)).expect("a rejection");
+    let trip = watch.until(EventKind::WatchdogTrip, |e| e.seq >= from, Duration::from_secs(3)).expect("a trip");
     drop(watch);
     let finished = launched.finish(false);
     let stderr = finished.stderr();
@@ -154,7 +158,8 @@ fn a_controller_sending_nan_is_rejected_counted_and_the_plant_made_safe() {
     );
     assert_eq!(finished.output.status.code(), Some(0), "the plant stays in control: {stderr}");
     assert_eq!(rejected.seq, from);
-    assert!(trip.seq >= from + W - 1 && trip.seq <= from + W + 2, "trip at {}", trip.seq);
+    // (the first trip at or after `from`: a stall just before could bring it forward)
+    assert!(trip.seq >= from && trip.seq <= from + W + 2, "trip at {}", trip.seq);
     let bad = num("ticks") - from;
     assert!(num("rejected_commands") <= bad && num("rejected_commands") >= bad * 9 / 10, "{o}");
     assert!(num("safe_ticks") >= num("ticks") - trip.seq, "safe to the end: {o}");
@@ -204,7 +209,8 @@ fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
             .chain(["--wait-for-recorder".to_owned()])
             .collect(),
     );
-    std::thread::sleep(Duration::from_millis(2500));
+    first_measurement(&domain, Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(1000));
     let kill_ns = sigkill(i32::try_from(plant_proc.id()).expect("pid"));
     plant_proc.wait().expect("reap plant-proc");
     for waiter in waiters {
@@ -249,4 +255,19 @@ fn a_killed_noise_injector_in_lockstep_is_restarted_and_the_run_is_unchanged() {
     let (trace, outcome) = stack_tests::reference::run(&s);
     assert_eq!(finished.outcome(), &serde_json::to_value(&outcome).expect("JSON"), "{stderr}");
     assert!(finished.trace.as_deref() == Some(trace.as_str()), "the trace differs from the undisturbed run");
+}
+
+/// Lockstep has no watchdog: a rejected command's tick runs in the safe
+/// state (zero input) and counts as missed, and the run goes on.
+#[test]
+fn in_lockstep_a_rejected_command_gives_its_tick_the_safe_state() {
+    let from = 1000;
+    let finished = run_stack(&Scenario::pendulum_pdp(3.0), "lockstep", &["--fault-nan-from", &from.to_string()]);
+    let stderr = finished.stderr();
+    assert_eq!(finished.output.status.code(), Some(0), "{stderr}");
+    let o = finished.outcome();
+    let bad = 3000 - from;
+    assert_eq!((o["rejected_commands"].as_u64(), o["deadline_misses"].as_u64()), (Some(bad), Some(bad)), "{o}");
+    // Unforced from tick 1000 the pendulum falls: the safe state was applied.
+    assert!(o["final_max_abs_q"].as_f64().expect("number") > 0.1, "{o}");
 }

@@ -74,9 +74,9 @@ fn two_stacks_in_parallel_domains_give_what_each_gives_alone() {
     let first = launch(&pdp, "lockstep", &[]);
     let second = launch_alongside(&first, &lqr, "lockstep", &[]);
     let together = [first.finish(false), second.finish(false)];
+    assert_ne!(together[0].domain, together[1].domain);
     for (a, b) in alone.iter().zip(&together) {
         assert!(a.output.status.success() && b.output.status.success(), "{}\n{}", a.stderr(), b.stderr());
-        assert_ne!(a.domain, b.domain);
         assert_eq!(a.outcome(), b.outcome(), "outcome alone and in parallel");
         assert!(a.trace.is_some() && a.trace == b.trace, "trace alone and in parallel");
     }

@@ -91,7 +91,12 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
         if got > 0 {
             last = Instant::now();
         } else {
-            if done.received > 0 && last.elapsed() >= PEER_CHECK && !nodes::is_alive(bus.domain(), clock)? {
+            // (a node list that cannot be read, say while a restarted peer
+            // cleans up, counts as alive: the silence limit still applies)
+            if done.received > 0
+                && last.elapsed() >= PEER_CHECK
+                && !nodes::is_alive(bus.domain(), clock).unwrap_or(true)
+            {
                 return Err(BusError::message(
                     clock,
                     format!(

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use plant_proc::run::Run;
 use plant_proc::sim::Switch;
+use plant_proc::watchdog::SafeState;
 use wire::bus::message::{Command, MAX_INPUTS};
 use wire::bus::os;
 use wire::cli::Failure;
@@ -13,50 +14,63 @@ use wire::cli::Failure;
 use crate::ports::Ports;
 
 /// Runs `ticks` ticks; `silence` is how long a command may take; commands
-/// beyond `input_limit` are clamped.
+/// beyond `input_limit` are clamped; a tick whose command is rejected runs
+/// in the safe state `safe` (and counts as missed).
 pub fn run(
     ports: &Ports,
     run: &mut Run,
     ticks: u64,
     silence: Duration,
     input_limit: Option<f64>,
+    safe: SafeState,
 ) -> Result<(), Failure> {
     let m = run.sim().plant().inputs();
+    let mut last = [0.0; MAX_INPUTS];
     for k in 0..ticks {
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
         }
         let published = ports.publish_measurement(run).map_err(Failure::failed)?;
-        let u = await_command(ports, run, k, silence, input_limit)?;
+        let command = await_command(ports, run, k, silence, input_limit)?;
         let arrival = os::monotonic_ns();
         run.stats_mut().command(k, arrival.saturating_sub(published), false);
-        run.close_tick(&[Switch::new(0, &u[..m])]);
+        match command {
+            Some(u) => last = u,
+            None => {
+                run.stats_mut().missed();
+                if safe == SafeState::Zero {
+                    last = [0.0; MAX_INPUTS];
+                }
+            }
+        }
+        run.close_tick(&[Switch::new(0, &last[..m])]);
     }
     Ok(())
 }
 
-/// Sleeps on the command topic until the command for tick `k` arrives.
+/// Sleeps on the command topic until the command for tick `k` arrives;
+/// `None` if it was rejected.
 fn await_command(
     ports: &Ports,
     run: &mut Run,
     k: u64,
     silence: Duration,
     input_limit: Option<f64>,
-) -> Result<[f64; MAX_INPUTS], Failure> {
+) -> Result<Option<[f64; MAX_INPUTS]>, Failure> {
     let since = Instant::now();
     let mut found = None;
     loop {
         ports
             .commands
             .drain(|c: &Command| {
-                if c.seq != k {
-                    return; // a stale command of an earlier tick
+                if c.seq != k || found.is_some() {
+                    return; // a stale command of an earlier tick, or a second answer
                 }
                 found = Some(ports.admit(run, c, input_limit));
             })
             .map_err(Failure::failed)?;
-        if let Some(Some(c)) = found.take().transpose().map_err(Failure::failed)? {
-            return Ok(c.u);
+        if let Some(verdict) = found {
+            return Ok(verdict.map_err(Failure::failed)?.map(|c| c.u));
         }
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
@@ -68,9 +82,9 @@ fn await_command(
             )));
         }
         // A consumer restarted after the measurement went out never saw it:
-        // offer it again after each silent wait. Every consumer drops a tick
-        // it has seen, and the noise is a function of the tick, so a
-        // restarted noise-proc sends the same sample again.
+        // offer it again after each silent wait. noise-proc forwards it (the
+        // same sample again: the noise is a function of the tick), and the
+        // controller and the recorder drop a tick they have seen.
         if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? {
             ports.publish_measurement(run).map_err(Failure::failed)?;
         }

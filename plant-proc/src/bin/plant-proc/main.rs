@@ -50,7 +50,10 @@ fn run(args: &Args) -> Result<(), Failure> {
     let mut run = Run::new(sim, setup.names, setup.window_s, trace_ticks);
     let start = Instant::now();
     let result = match args.mode {
-        Mode::Lockstep => lockstep::run(&ports, &mut run, setup.ticks, silence.running, args.input_limit),
+        Mode::Lockstep => {
+            let safe = wall::Options::of(args).safe;
+            lockstep::run(&ports, &mut run, setup.ticks, silence.running, args.input_limit, safe)
+        }
         Mode::Wall => wall::run(&ports, &mut run, setup.ticks, &wall::Options::of(args)),
     };
     let wall_s = start.elapsed().as_secs_f64();

@@ -41,21 +41,24 @@ impl Ports {
     }
 
     /// Validates `command` ([`validate`]) with the input limit `limit`;
-    /// counts and announces a rejection or a clamp (an event each, a line on
-    /// stderr for the first of each). Returns the command to apply, if any.
+    /// counts and announces a rejection (an event each) or a clamp (an event
+    /// at the first of consecutive clamped ticks), with a line on stderr for
+    /// the first of each. Returns the command to apply, if any.
     pub fn admit(&self, run: &mut Run, command: &Command, limit: Option<f64>) -> Result<Option<Command>, BusError> {
         let m = run.sim().plant().inputs();
         match validate(command, m, limit) {
             Verdict::Apply(c) => Ok(Some(c)),
             Verdict::Clamped(c) => {
-                if run.stats_mut().clamped() == 1 {
-                    wire::say!(
-                        "plant-proc: clamped the command for tick {} to the input limit {} (further clamps are counted, not printed)",
-                        c.seq,
-                        limit.unwrap_or(f64::INFINITY)
-                    );
+                let (count, starts_run) = run.stats_mut().clamped(c.seq);
+                if starts_run {
+                    if count == 1 {
+                        wire::say!(
+                            "plant-proc: clamped the command for tick {} to the input limit (further clamps are counted, and announced once per run of ticks)",
+                            c.seq
+                        );
+                    }
+                    self.event(run, EventKind::CommandClamped, c.seq)?;
                 }
-                self.event(run, EventKind::CommandClamped, c.seq)?;
                 Ok(Some(c))
             }
             Verdict::Reject => {
