@@ -21,11 +21,9 @@ fn refused(program: &str, args: &[String], wants: &[&str]) {
     }
 }
 
-/// A scratch file `name` holding `text`.
+/// A scratch file ending in `name` holding `text` (remove it after use).
 fn file(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bad-files-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    let path = dir.join(name);
+    let path = std::env::temp_dir().join(format!("bad-files-{}-{name}", std::process::id()));
     std::fs::write(&path, text).expect("write");
     path
 }
@@ -44,6 +42,7 @@ fn controller_refused(name: &str, text: &str, wants: &[&str]) {
     let mut wants = wants.to_vec();
     wants.push(name);
     refused("controller-proc", &args, &wants);
+    let _ = std::fs::remove_file(path);
 }
 
 #[test]
@@ -122,4 +121,5 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
         refused("recorder", &args, &wants);
     }
     assert_nothing_left("t-bad-files");
+    let _ = (std::fs::remove_file(broken), std::fs::remove_file(nine));
 }
