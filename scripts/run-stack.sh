@@ -6,10 +6,11 @@
 # with the same arguments (at most --max-restarts times each; never after
 # exit status 2, bad input). After a death the launcher first gives the
 # plant's watchdog time to reach its safe state (W + 20 ticks, at least
-# 0.1 s), then restarts the process or stops the set. Afterwards the domain's iceoryx2 files are
-# removed and checked gone. Exit status: 0 if every process succeeded (or
-# was restarted); otherwise the first failing process's status (2 for bad
-# input). A recorder that dies mid-run only costs the recording.
+# 0.1 s), then restarts the process or stops the set. Afterwards the
+# domain's iceoryx2 files are removed and checked gone. Exit status: 0 if
+# every process succeeded (or was restarted); otherwise the first failing
+# process's status (2 for bad input). A recorder that dies mid-run only costs
+# the recording.
 #
 #   scripts/run-stack.sh --plant FILE --controller FILE --mode wall|lockstep \
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
@@ -26,13 +27,13 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
 velocity=sensor saturation= label= rt= cpu= record=none restart= max_restarts=3
-watchdog=() # plant-proc's watchdog and validation flags, passed through
+plant_flags=() # plant-proc's watchdog and validation flags, passed through
 fault=() # controller-proc's fault injection
 while [ $# -gt 0 ]; do
     [ $# -ge 2 ] || case "$1" in --rt|-h|--help) ;; *) die "$1: needs a value (see --help)";; esac
@@ -56,7 +57,7 @@ while [ $# -gt 0 ]; do
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --cpu) cpu=$2; shift 2;;
-        --watchdog|--safe-state|--after-trip|--input-limit) watchdog+=("$1=$2"); shift 2;;
+        --watchdog|--safe-state|--after-trip|--input-limit) plant_flags+=("$1=$2"); shift 2;;
         --fault-nan-from) fault=("$1=$2"); shift 2;;
         --record) record=$2; shift 2;;
         --restart) restart=$2; shift 2;;
@@ -92,7 +93,7 @@ case "$record" in
     *) die "--record $record: use save:FILE.rrd, stream:FILE.rrd, connect, connect:URL, spawn or none";;
 esac
 wd_ticks=20
-for f in "${watchdog[@]}"; do case "$f" in --watchdog=*) wd_ticks=${f#--watchdog=};; esac; done
+for f in "${plant_flags[@]}"; do case "$f" in --watchdog=*) wd_ticks=${f#--watchdog=};; esac; done
 grace=$(awk -v w="$wd_ticks" -v r="$rate" 'BEGIN { g = 0.1; if (r + 0 > 0) g = (w + 20) / r; if (g < 0.1) g = 0.1; printf "%.3f", g }')
 [ -z "$sample_time" ] && sample_time=$(awk -v r="$rate" 'BEGIN { if (r > 0) printf "%.9g", 1 / r; else print 0.001 }')
 
@@ -149,7 +150,7 @@ start noise "$PDP_BIN/noise-proc" --position-noise-power "$noise" --velocity-noi
     --sample-time "$sample_time" --seed "$seed" "${common[@]}"
 start plant "$PDP_BIN/plant-proc" --plant "$plant" --rate "$rate" --duration "$duration" --mode "$mode" \
     --initial="$initial" ${summary:+--summary "$summary"} ${window:+--window-start "$window"} ${trace:+--trace "$trace"} \
-    ${label:+--label "$label"} $rt $wait_rec "${watchdog[@]}" "${common[@]}"
+    ${label:+--label "$label"} $rt $wait_rec "${plant_flags[@]}" "${common[@]}"
 pids=; for n in "${names[@]}"; do pids+="${pids:+, }$n ${pid_of[$n]}"; done
 echo "run-stack: domain $domain: $pids" >&2
 

@@ -16,7 +16,7 @@ use rerun::sink::{FileSink, FileSinkOptions};
 use wire::bus::args::BusArgs;
 use wire::bus::message::{Command, PlantEvent, StateSample, check_capacity};
 use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
-use wire::bus::relay::PEER_CHECK;
+use wire::bus::relay::clock_gone;
 use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::{ControllerFile, PlantFile};
@@ -175,11 +175,7 @@ fn run(args: &Args) -> Result<(), Failure> {
             break;
         }
         let received = recorder.counts().measurement.received;
-        if ended.is_none()
-            && received > 0
-            && last_data.elapsed() >= PEER_CHECK
-            && !nodes::is_alive(&domain, nodes::PLANT).unwrap_or(true)
-        {
+        if ended.is_none() && received > 0 && clock_gone(&domain, nodes::PLANT, last_data.elapsed()) {
             result = Err(Failure::failed(format!(
                 "{}: gone without announcing the end of the run (after {received} measurements): closing the recording",
                 nodes::PLANT

@@ -81,17 +81,15 @@ def main() -> int:
               f" ({'a stall overflowed a 16-sample input' if g['explained'] else 'UNEXPLAINED'})")
     print(f"ticks {outcome.get('ticks')}, deadline misses {misses}, late commands {outcome.get('late_commands')}, "
           f"watchdog trips {trips} ({outcome.get('safe_ticks')} safe ticks), restarts {restarts}")
-    # A gap is explained by a restart (the process missed what came while it
-    # was down) or by a stall longer than an input buffer (16 samples at the
-    # relays; the newest win). The samples the relays lost are the ones the
-    # recorder misses: each loss at the controller must be a stall.
-    # Every sample the controller lost is a command the recorder misses, and
-    # each of its gaps is one the plant sees in the commands.
+    # A gap is explained by a stall longer than an input buffer (16 samples
+    # at the relays; the newest win). Every sample the controller lost is a
+    # command the recorder misses, and each of its gaps is one the plant sees
+    # in the commands. (The soak restarts nothing; a restart's gaps would
+    # show as unexplained.)
     lost = sum(g["lost"] for g in stalls)
     consistent = (len(stalls) == gaps["controller: sensor sequence gaps"] == gaps["plant: command sequence gaps"]
                   and lost == gaps.get("recorder: commands missing"))
-    ok_gaps = all(v is not None for v in gaps.values()) and (
-        restarts > 0 or (all(g["explained"] for g in stalls) and consistent))
+    ok_gaps = all(v is not None for v in gaps.values()) and all(g["explained"] for g in stalls) and consistent
     if not judged:
         print(f"(memory and descriptors are judged from {SETTLE_S:.0f} s on: run longer than {SETTLE_S + 20:.0f} s)")
     verdicts = {

@@ -8,16 +8,14 @@ use wire::bus::message::{EventKind, PlantEvent};
 use wire::bus::port::{EVENTS, MEASUREMENT};
 use wire::bus::{Bus, Domain, Inlet, os};
 
+use crate::stack::stack_processes;
+
 /// The PID of the live process of `program` (a binary name) in `domain`.
 pub fn pid_of(program: &str, domain: &str) -> Option<i32> {
-    let needle = format!("--domain\0{domain}\0");
-    std::fs::read_dir("/proc").ok()?.flatten().find_map(|entry| {
-        let pid: i32 = entry.file_name().to_str()?.parse().ok()?;
-        let cmdline = std::fs::read(entry.path().join("cmdline")).ok()?;
-        let text = String::from_utf8_lossy(&cmdline);
-        let exe = text.split('\0').next()?;
-        (exe.ends_with(&format!("/{program}")) && text.contains(&needle)).then_some(pid)
-    })
+    stack_processes(domain)
+        .into_iter()
+        .find(|(_, cmdline)| cmdline.split('\0').next().is_some_and(|exe| exe.ends_with(&format!("/{program}"))))
+        .map(|(pid, _)| pid)
 }
 
 /// Sends SIGKILL to `pid`; returns `CLOCK_MONOTONIC` just after, ns (the

@@ -219,16 +219,24 @@ fn leftovers(domain: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// The processes whose command line has `--domain <domain>`.
+/// The processes whose command line has `--domain <domain>`, but for the
+/// launcher: their command lines, space-separated.
 pub fn processes_in(domain: &str) -> Vec<String> {
+    stack_processes(domain).into_iter().map(|(_, cmdline)| cmdline.replace('\0', " ")).collect()
+}
+
+/// The PID and the NUL-separated command line of each process whose command
+/// line has `--domain <domain>`, but for the launcher.
+pub fn stack_processes(domain: &str) -> Vec<(i32, String)> {
     let needle = format!("--domain\0{domain}\0");
     let mut found = Vec::new();
     for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
-        if let Ok(cmdline) = std::fs::read(entry.path().join("cmdline"))
-            && String::from_utf8_lossy(&cmdline).contains(&needle)
-            && !String::from_utf8_lossy(&cmdline).contains("run-stack.sh")
-        {
-            found.push(String::from_utf8_lossy(&cmdline).replace('\0', " "));
+        let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse().ok()) else { continue };
+        if let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) {
+            let text = String::from_utf8_lossy(&cmdline).into_owned();
+            if text.contains(&needle) && !text.contains("run-stack.sh") {
+                found.push((pid, text));
+            }
         }
     }
     found

@@ -14,7 +14,7 @@
 use std::time::{Duration, Instant};
 
 use super::message::StateSample;
-use super::{Bus, BusError, Inlet, Outlet, nodes, os};
+use super::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 
 /// How long the input may be silent before the relay checks that the clock
 /// master is still alive (also its wait slice while running).
@@ -91,12 +91,7 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
         if got > 0 {
             last = Instant::now();
         } else {
-            // (a node list that cannot be read, say while a restarted peer
-            // cleans up, counts as alive: the silence limit still applies)
-            if done.received > 0
-                && last.elapsed() >= PEER_CHECK
-                && !nodes::is_alive(bus.domain(), clock).unwrap_or(true)
-            {
+            if done.received > 0 && clock_gone(bus.domain(), clock, last.elapsed()) {
                 return Err(BusError::message(
                     clock,
                     format!(
@@ -114,6 +109,14 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
             }
         }
     }
+}
+
+/// Whether the clock master `clock` of `domain` is gone, once the input
+/// has been silent for `silent` (looked up only from [`PEER_CHECK`] on). A
+/// node list that cannot be read, say while a restarted peer cleans up,
+/// counts as alive: the silence limit still applies.
+pub fn clock_gone(domain: &Domain, clock: &str, silent: Duration) -> bool {
+    silent >= PEER_CHECK && !nodes::is_alive(domain, clock).unwrap_or(true)
 }
 
 /// The closing line of a process: what it did and the CPU it used.

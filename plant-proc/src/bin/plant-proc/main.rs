@@ -49,12 +49,12 @@ fn run(args: &Args) -> Result<(), Failure> {
     let trace_ticks = args.trace.as_ref().map(|_| setup.ticks as usize);
     let mut run = Run::new(sim, setup.names, setup.window_s, trace_ticks);
     let start = Instant::now();
+    let options = wall::Options::of(args);
     let result = match args.mode {
         Mode::Lockstep => {
-            let safe = wall::Options::of(args).safe;
-            lockstep::run(&ports, &mut run, setup.ticks, silence.running, args.input_limit, safe)
+            lockstep::run(&ports, &mut run, setup.ticks, silence.running, options.input_limit, options.safe)
         }
-        Mode::Wall => wall::run(&ports, &mut run, setup.ticks, &wall::Options::of(args)),
+        Mode::Wall => wall::run(&ports, &mut run, setup.ticks, &options),
     };
     let wall_s = start.elapsed().as_secs_f64();
     // Announce the end whatever happened, so the other processes exit.
