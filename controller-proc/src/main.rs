@@ -33,7 +33,8 @@ struct Args {
     /// Round a delay that is not a whole number of ticks instead of refusing it.
     #[arg(long)]
     round_delay: bool,
-    /// LQR velocities: the sensor's, or a backward difference of positions.
+    /// A plain LQR law's velocities: the sensor's, or a backward difference
+    /// of positions (a file with an estimator has its own).
     #[arg(long, value_enum, default_value_t = Velocity::Sensor)]
     velocity: Velocity,
     /// Saturate every input to [-U, U].
@@ -110,7 +111,12 @@ fn build(args: &Args) -> Result<Controller, Failure> {
     let rounding = if args.round_delay { DelayRounding::Nearest } else { DelayRounding::Refuse };
     let law = ControlLaw::new(&file, f64::from(args.rate), rounding).map_err(|e| {
         let hint = if matches!(e, LawError::FractionalDelay { .. }) { " (or pass --round-delay)" } else { "" };
-        Failure::input(format!("{}: pdp.tau_s: {e}{hint}", args.controller.display()))
+        let field = if matches!(e, LawError::RateMismatch { .. }) { "lqr.kalman.rate_hz" } else { "pdp.tau_s" };
+        Failure::input(format!("{}: {field}: {e}{hint}", args.controller.display()))
     })?;
-    Ok(Controller::new(law, f64::from(args.rate), args.velocity, args.saturation))
+    let law = args
+        .velocity
+        .apply(law)
+        .map_err(|e| Failure::input(format!("--velocity difference: {}: {e}", args.controller.display())))?;
+    Ok(Controller::new(law.saturating(args.saturation)))
 }

@@ -1,23 +1,36 @@
-//! One run of the plant: the simulated plant with its statistics and trace,
-//! advanced tick by tick. Both modes of `plant-proc` and the in-process
-//! reference loop drive it the same way: publish [`Run::measurement`], obtain
-//! the commands, [`Run::close_tick`].
+//! One run of the plant: the simulated plant with its tick policy,
+//! statistics and traces, advanced tick by tick. Every loop of `plant-proc`
+//! and the in-process reference loop drive it the same way: publish
+//! [`Run::measurement`], [`Run::admit`] the commands that arrive, and
+//! [`Run::close`] the tick.
 
 use serde::{Deserialize, Serialize};
-use wire::bus::message::{MAX_COORDINATES, StateSample};
+use wire::bus::message::{Command, MAX_COORDINATES, StateSample};
 
-use crate::sim::{PlantSim, Switch};
+use crate::policy::{Notice, PolicyConfig, TickPolicy};
+use crate::sim::PlantSim;
 use crate::stats::{Outcome, RunStats, Timing};
+use crate::timing::{TimingTrace, TraceHeader};
 use crate::trace::Trace;
 
 /// A run in progress.
 #[derive(Debug)]
 pub struct Run {
     sim: PlantSim,
+    policy: TickPolicy,
     stats: RunStats,
     trace: Option<Trace>,
     names: Vec<String>,
     window_s: [f64; 2],
+}
+
+/// What a run keeps besides its summary.
+#[derive(Debug, Clone, Default)]
+pub struct Keep {
+    /// Every tick's state and input, for this many ticks.
+    pub trace_ticks: Option<usize>,
+    /// The timing trace, for this many ticks, with this header.
+    pub timing: Option<(TraceHeader, usize)>,
 }
 
 /// The summary file (`--summary`).
@@ -48,13 +61,14 @@ pub struct Summary {
 }
 
 impl Run {
-    /// A run of `sim` whose steady-state window is `window_s` (simulated
-    /// seconds); keeps a trace if `trace_ticks` is given.
-    pub fn new(sim: PlantSim, names: Vec<String>, window_s: [f64; 2], trace_ticks: Option<usize>) -> Self {
+    /// A run of `sim` under the tick policy `policy` whose steady-state
+    /// window is `window_s` (simulated seconds), keeping what `keep` says.
+    pub fn new(sim: PlantSim, names: Vec<String>, window_s: [f64; 2], policy: PolicyConfig, keep: Keep) -> Self {
         let (n, m) = (sim.plant().dof(), sim.plant().inputs());
         Self {
             stats: RunStats::new(n, m, (window_s[0] * 1e9).round() as u64),
-            trace: trace_ticks.map(|t| Trace::with_capacity(n, m, t)),
+            trace: keep.trace_ticks.map(|t| Trace::with_capacity(n, m, t)),
+            policy: TickPolicy::new(policy, keep.timing.map(|(h, t)| TimingTrace::with_capacity(h, t))),
             sim,
             names,
             window_s,
@@ -76,14 +90,24 @@ impl Run {
         self.sim.measurement()
     }
 
-    /// Integrates the current tick under `switches` and records it (the
-    /// state at its start, the input held at its end).
-    pub fn close_tick(&mut self, switches: &[Switch]) {
+    /// Takes in `command`, arrived `at_ns` after the start of tick 0 and
+    /// `latency_ns` after its measurement was published, while the current
+    /// tick is being closed ([`TickPolicy::admit`]).
+    pub fn admit(&mut self, command: &Command, at_ns: u64, latency_ns: u64, notify: &mut dyn FnMut(Notice)) {
+        let k = self.sim.tick();
+        self.policy.admit(&mut self.stats, k, command, at_ns, latency_ns, notify);
+    }
+
+    /// Closes the current tick (the plant woke `late_ns` after its end):
+    /// integrates it under what the policy applies and records it (the state
+    /// at its start, the input held at its end).
+    pub fn close(&mut self, late_ns: u64, notify: &mut dyn FnMut(Notice)) {
         let n = self.sim.plant().dof();
         let (mut q, mut qd) = ([0.0; MAX_COORDINATES], [0.0; MAX_COORDINATES]);
         q[..n].copy_from_slice(self.sim.q());
         qd[..n].copy_from_slice(self.sim.qd());
         let (k, t) = (self.sim.tick(), self.sim.sim_time_ns(self.sim.tick()));
+        let switches = self.policy.close(&mut self.stats, k, late_ns, notify);
         self.sim.advance(switches);
         self.stats.tick(t, &q[..n], self.sim.input());
         if let Some(trace) = &mut self.trace {
@@ -99,6 +123,11 @@ impl Run {
     /// The measured figures so far.
     pub fn timing(&self, usage: wire::bus::os::Usage, wall_s: f64) -> Timing {
         self.stats.timing(usage, wall_s)
+    }
+
+    /// The timing trace, if kept.
+    pub fn timing_trace(&self) -> Option<&TimingTrace> {
+        self.policy.trace()
     }
 
     /// The trace as CSV, if kept.

@@ -13,16 +13,7 @@ use stack_tests::reference::{self, Scenario};
 use stack_tests::stack::{launch, processes_in};
 
 fn dip(duration: f64) -> Scenario {
-    Scenario {
-        plant: "plants/dip-cart.toml",
-        controller: "controllers/dip-cart-pdp-paper.toml",
-        rate: 1000,
-        duration,
-        initial: vec![0.05, 0.05],
-        noise_power: 1e-9,
-        seed: 3,
-        velocity_noise_power: 0.0,
-    }
+    Scenario { noise_power: 1e-9, seed: 3, ..Scenario::pendulum_pdp(duration) }
 }
 
 /// Everything an .rrd file holds, by entity.

@@ -119,6 +119,8 @@ fn start(s: &Scenario, mode: &str, extra: &[&str], one: Option<MutexGuard<'stati
         .args(["--rate", &s.rate.to_string(), "--duration", &s.duration.to_string(), "--initial", &initial])
         .args(["--noise-power", &s.noise_power.to_string(), "--seed", &s.seed.to_string()])
         .args(["--velocity-noise-power", &s.velocity_noise_power.to_string()])
+        .args(["--velocity", velocity_flag(s.velocity)])
+        .args(s.fault_nan_from.iter().flat_map(|n| ["--fault-nan-from".to_owned(), n.to_string()]))
         .args(["--domain", &domain])
         .arg("--summary")
         .arg(dir.join("summary.json"))
@@ -132,6 +134,14 @@ fn start(s: &Scenario, mode: &str, extra: &[&str], one: Option<MutexGuard<'stati
         .spawn()
         .expect("run-stack.sh");
     Launched { child: Some(child), domain, dir, _one: one }
+}
+
+/// controller-proc's `--velocity` value.
+fn velocity_flag(v: controller_proc::Velocity) -> &'static str {
+    match v {
+        controller_proc::Velocity::Sensor => "sensor",
+        controller_proc::Velocity::Difference => "difference",
+    }
 }
 
 impl Launched {

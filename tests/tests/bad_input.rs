@@ -16,6 +16,8 @@ fn dip(controller: &'static str, rate: u32) -> Scenario {
         noise_power: 0.0,
         seed: 1,
         velocity_noise_power: 0.0,
+        velocity: controller_proc::Velocity::Sensor,
+        fault_nan_from: None,
     }
 }
 

@@ -9,7 +9,8 @@
 //!   without a restart the launcher stops the set;
 //! - kill -9 of plant-proc: noise-proc, controller-proc and the recorder
 //!   notice within 100 ms and exit with a line naming it;
-//! - a controller that sends NaN: rejected, counted, safe state.
+//! - a controller that sends NaN: rejected, counted, safe state (on the wall
+//!   clock and in lockstep, against the reference loop).
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -257,17 +258,25 @@ fn a_killed_noise_injector_in_lockstep_is_restarted_and_the_run_is_unchanged() {
     assert!(finished.trace.as_deref() == Some(trace.as_str()), "the trace differs from the undisturbed run");
 }
 
-/// Lockstep has no watchdog: a rejected command's tick runs in the safe
-/// state (zero input) and counts as missed, and the run goes on.
+/// Lockstep runs the wall's tick policy: a rejected command is a miss (the
+/// input held), 20 in a row trip the watchdog to zero input, and the run
+/// equals the in-process reference loop, which calls the same policy, bit
+/// for bit.
 #[test]
-fn in_lockstep_a_rejected_command_gives_its_tick_the_safe_state() {
+fn in_lockstep_rejected_commands_trip_the_watchdog_as_in_the_reference_loop() {
     let from = 1000;
-    let finished = run_stack(&Scenario::pendulum_pdp(3.0), "lockstep", &["--fault-nan-from", &from.to_string()]);
+    let s = Scenario { fault_nan_from: Some(from), ..Scenario::pendulum_pdp(3.0) };
+    let finished = run_stack(&s, "lockstep", &[]);
     let stderr = finished.stderr();
     assert_eq!(finished.output.status.code(), Some(0), "{stderr}");
     let o = finished.outcome();
     let bad = 3000 - from;
     assert_eq!((o["rejected_commands"].as_u64(), o["deadline_misses"].as_u64()), (Some(bad), Some(bad)), "{o}");
-    // Unforced from tick 1000 the pendulum falls: the safe state was applied.
+    assert_eq!((o["watchdog_trips"].as_u64(), o["first_trip_tick"].as_u64()), (Some(1), Some(from + 19)), "{o}");
+    assert!(stderr.contains(&format!("safe state (zero input) from tick {}", from + 19)), "{stderr}");
+    // Unforced from tick 1019 the pendulum falls: the safe state was applied.
     assert!(o["final_max_abs_q"].as_f64().expect("number") > 0.1, "{o}");
+    let (trace, outcome) = stack_tests::reference::run(&s);
+    assert_eq!(o, &serde_json::to_value(&outcome).expect("JSON"), "{stderr}");
+    assert!(finished.trace.as_deref() == Some(trace.as_str()), "the trace differs from the reference loop's");
 }

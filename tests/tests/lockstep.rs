@@ -15,6 +15,8 @@ fn scenario(plant: &'static str, controller: &'static str, duration: f64, initia
         noise_power: 0.0,
         seed: 1,
         velocity_noise_power: 0.0,
+        velocity: controller_proc::Velocity::Sensor,
+        fault_nan_from: None,
     }
 }
 

@@ -1,5 +1,6 @@
 //! After start-up, the per-tick path of the stack allocates nothing: the
-//! plant model and RK4, plant-proc's tick (zero-order hold, statistics),
+//! plant model and RK4, plant-proc's tick (the tick policy, zero-order
+//! hold, statistics, the timing trace),
 //! noise-proc's noise, controller-proc's step (PDP delay line, LQR with
 //! differenced velocities), and the bus itself (publish, notify, wait,
 //! drain). A counting global allocator checks it, per thread.
@@ -11,8 +12,11 @@ use stack_tests::reference::root;
 
 use controller_proc::{Controller, Velocity};
 use noise_proc::NoiseInjector;
-use plant_proc::run::Run;
-use plant_proc::sim::{PlantSim, Switch};
+use plant_proc::policy::PolicyConfig;
+use plant_proc::run::{Keep, Run};
+use plant_proc::sim::PlantSim;
+use plant_proc::timing::TraceHeader;
+use plant_proc::watchdog::{AfterTrip, SafeState};
 use wire::bus::message::StateSample;
 use wire::bus::port::MEASUREMENT;
 use wire::bus::{Bus, Domain};
@@ -60,18 +64,31 @@ fn the_per_tick_steps_do_not_allocate() {
     for (controller, velocity) in [("dip-cart-pdp-paper", Velocity::Sensor), ("dip-cart-lqr", Velocity::Difference)] {
         let file = ControllerFile::load(&root().join(format!("controllers/{controller}.toml"))).expect("controller");
         let law = ControlLaw::new(&file, 1000.0, DelayRounding::Refuse).expect("law");
-        let mut ctl = Controller::new(law, 1000.0, velocity, Some(100.0));
+        let mut ctl = Controller::new(velocity.apply(law).expect("LQR").saturating(Some(100.0)));
         let noise = NoiseInjector::new(1e-9, 1e-9, 1_000_000, 7);
         let sim = PlantSim::new(plant("dip-cart"), &[0.05, 0.05], 1000, 2);
-        let mut run = Run::new(sim, vec!["theta1".into(), "theta2".into()], [0.5, 1.0], None);
+        // The tick policy with its watchdog and clamp, and the timing trace.
+        let policy = PolicyConfig {
+            period_ns: 1_000_000,
+            inputs: 1,
+            watchdog: 20,
+            safe: SafeState::Zero,
+            after_trip: AfterTrip::Resume,
+            input_limit: Some(50.0),
+        };
+        let timing = Some((TraceHeader { rate_hz: 1000, mode: "wall".into() }, 1200));
+        let keep = Keep { trace_ticks: None, timing };
+        let mut run = Run::new(sim, vec!["theta1".into(), "theta2".into()], [0.5, 1.0], policy, keep);
         let mut tick = |run: &mut Run| {
             let sensor = noise.apply(&run.measurement());
             let command = ctl.step(&sensor).expect("a command");
             let k = command.seq;
-            run.stats_mut().command(k, 50_000, false);
             run.stats_mut().woke(20_000);
-            // A command arriving mid-tick, as in wall mode.
-            run.close_tick(&[Switch::new(0, command.input()), Switch::new(400_000, command.input())]);
+            // Commands arriving mid-tick and late, as in wall mode; every
+            // fifth tick a miss.
+            let at = k * 1_000_000 + if k.is_multiple_of(5) { 1_200_000 } else { 400_000 };
+            run.admit(&command, at, 50_000, &mut |_| {});
+            run.close(20_000, &mut |_| {});
         };
         for _ in 0..200 {
             tick(&mut run); // start-up: the delay line fills

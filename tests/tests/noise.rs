@@ -14,6 +14,8 @@ fn noisy(seed: u64) -> Scenario {
         noise_power: 1e-9,
         seed,
         velocity_noise_power: 0.0,
+        velocity: controller_proc::Velocity::Sensor,
+        fault_nan_from: None,
     }
 }
 

@@ -34,6 +34,8 @@ fn measured(controller: &'static str) -> Vec<f64> {
             noise_power: POWER,
             seed,
             velocity_noise_power: POWER,
+            velocity: controller_proc::Velocity::Sensor,
+            fault_nan_from: None,
         };
         let (_, outcome) = run(&s);
         for (sum, c) in sums.iter_mut().zip(&outcome.coordinates) {

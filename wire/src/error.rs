@@ -36,6 +36,11 @@ impl FileError {
     }
 }
 
+/// The text of the input file at `path`, or the one-line reason it cannot be read.
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    std::fs::read_to_string(path).map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))
+}
+
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }

@@ -18,9 +18,10 @@ mod error;
 pub mod law;
 mod matrix;
 mod plant_file;
+pub mod timing_model;
 
-pub use controller_file::{ControllerFile, LqrLaw, PdpLaw};
-pub use error::FileError;
+pub use controller_file::{ControllerFile, FilteredDerivative, KalmanFilter, LqrLaw, PdpLaw};
+pub use error::{FileError, read_text};
 pub use matrix::Matrix;
 pub use plant_file::{
     DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign, TwoLinkParams,

@@ -106,8 +106,7 @@ pub struct LinearPlantSpec {
 impl PlantFile {
     /// Reads, parses and validates the plant file at `path`.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| FileError::new(path, "file", format!("cannot read: {e}")))?;
+        let text = crate::error::read_text(path)?;
         Self::from_toml_str(path, &text)
     }
 

@@ -5,6 +5,7 @@
 //! rightmost-root locus (Fig. 6).
 
 pub mod design;
+pub mod noise_optimal;
 pub mod optimize;
 pub mod sensitivity;
 pub mod step1;

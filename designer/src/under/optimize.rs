@@ -85,7 +85,7 @@ pub fn optimize(
 }
 
 /// Nelder-Mead with the standard coefficients, `iterations` steps.
-fn nelder_mead(f: &mut dyn FnMut(&[f64]) -> f64, x0: &[f64], iterations: usize) -> (Vec<f64>, f64) {
+pub(crate) fn nelder_mead(f: &mut dyn FnMut(&[f64]) -> f64, x0: &[f64], iterations: usize) -> (Vec<f64>, f64) {
     let d = x0.len();
     let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(d + 1);
     simplex.push((x0.to_vec(), f(x0)));

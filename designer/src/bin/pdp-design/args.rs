@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+pub use crate::loop_args::{EstimatorArgs, NoiseArgs, SampledArgs};
+
 /// Design and exact analysis of position and delayed position (PDP) feedback
 /// for `M q'' + C q' + K q = B u` (Liu & Hu 2008), and the LQR baseline.
 #[derive(Debug, Parser)]
@@ -51,46 +53,11 @@ pub enum Command {
     /// The LQR baseline controller (Eq. 57), u = -K [q; q'].
     Lqr(LqrArgs),
     /// Predicted steady-state RMS of a loop under band-limited sensor noise
-    /// (the frequency integral of H S H*).
+    /// (the exact sampled loop, or the frequency integral of H S H*).
     Noise(NoiseArgs),
-}
-
-/// Where an LQR controller's velocities come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum VelocityArg {
-    /// A (noisy) velocity sensor.
-    Sensor,
-    /// Backward differences of the noisy positions over one tick.
-    Difference,
-}
-
-#[derive(Debug, Args)]
-pub struct NoiseArgs {
-    /// Plant file (plants/*.toml).
-    #[arg(long)]
-    pub plant: PathBuf,
-    /// Controller file(s) from pdp-design (repeat to compare).
-    #[arg(long, required = true)]
-    pub controller: Vec<PathBuf>,
-    /// Noise power (PSD height) on each measured position, rad^2 s.
-    #[arg(long, value_parser = non_negative)]
-    pub position_noise_power: f64,
-    /// Noise power on each measured velocity, (rad/s)^2 s.
-    #[arg(long, value_parser = non_negative, default_value_t = 0.0)]
-    pub velocity_noise_power: f64,
-    /// Each noise sample is held this long, s (default: one tick).
-    #[arg(long, value_parser = positive)]
-    pub sample_time: Option<f64>,
-    /// Controller rate, Hz: commands are held one tick of 1/rate.
-    #[arg(long, value_parser = positive, default_value_t = 1000.0)]
-    pub rate: f64,
-    /// Where LQR's velocities come from.
-    #[arg(long, value_enum, default_value_t = VelocityArg::Sensor)]
-    pub velocity: VelocityArg,
-    /// Latency from sampling to the command's arrival, s, added to the
-    /// hold's half tick (a wall-clock stack's wake lateness plus loop latency).
-    #[arg(long, value_parser = non_negative, default_value_t = 0.0)]
-    pub latency: f64,
+    /// The exact sampled loop the stack runs: spectral radius, decay rate,
+    /// the lowest stable rate.
+    Sampled(SampledArgs),
 }
 
 /// Step 1's weights: Q = q I (or diag of 2n values), R = r I (or diag).
@@ -102,6 +69,15 @@ pub struct Weights {
     /// Input weight: one value (times I) or m diagonal values.
     #[arg(long, value_parser = finite_list)]
     pub r: Option<List>,
+}
+
+/// What `under --optimize` minimizes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Objective {
+    /// The spectral abscissa (the fastest decay).
+    Decay,
+    /// The predicted angle mean square under position noise, with a decay margin.
+    Noise,
 }
 
 /// A delay, or `auto`.
@@ -129,10 +105,19 @@ pub struct UnderArgs {
     /// Largest delay searched for critical delays, s.
     #[arg(long, value_parser = positive, default_value_t = 1.0)]
     pub tau_max: f64,
-    /// Also choose Kdp (inside the feasible cone) and tau together for the
-    /// fastest decay, and print it beside the given design.
-    #[arg(long)]
-    pub optimize: bool,
+    /// Also choose Kdp (inside the feasible cone) and tau together, and
+    /// print it beside the given design: for the fastest decay (`decay`, the
+    /// default), or for the least predicted angle RMS under position noise
+    /// with a decay margin (`noise`).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "decay")]
+    pub optimize: Option<Objective>,
+    /// `--optimize noise`: the position noise power, rad^2 s (each sample
+    /// held one tick; the design does not depend on it, the RMS printed does).
+    #[arg(long, value_parser = positive, default_value_t = 1e-10)]
+    pub position_noise_power: f64,
+    /// `--optimize noise`: the spectral abscissa must stay at most -MARGIN, 1/s.
+    #[arg(long, value_parser = positive, default_value_t = 1.0)]
+    pub decay_margin: f64,
     /// Sample rate the controller will run at, Hz: a chosen delay is rounded
     /// to a whole number of ticks (the delay line holds exactly tau * rate samples).
     #[arg(long, value_parser = positive, default_value_t = 1000.0)]
@@ -181,6 +166,11 @@ pub struct RootsArgs {
     /// its [N/N] Padé approximant, cheaper and APPROXIMATE (spurious roots).
     #[arg(long, value_parser = method, default_value = "exact")]
     pub method: Method,
+    /// The tick rate of a controller with an estimator (its loop is
+    /// sampled: the spectral radius of the exact sampled loop); a Kalman
+    /// filter's own rate by default.
+    #[arg(long, value_parser = positive)]
+    pub rate: Option<f64>,
 }
 
 /// How `roots` computes the spectrum.
@@ -228,6 +218,8 @@ pub struct LqrArgs {
     pub plant: PathBuf,
     #[command(flatten)]
     pub weights: Weights,
+    #[command(flatten)]
+    pub estimator: EstimatorArgs,
     /// Controller file to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -343,12 +335,12 @@ fn finite(s: &str) -> Result<f64, String> {
     if v.is_finite() { Ok(v) } else { Err(format!("'{s}' is not a finite number")) }
 }
 
-fn non_negative(s: &str) -> Result<f64, String> {
+pub(crate) fn non_negative(s: &str) -> Result<f64, String> {
     let v = finite(s)?;
     if v >= 0.0 { Ok(v) } else { Err(format!("must be >= 0, got {v}")) }
 }
 
-fn positive(s: &str) -> Result<f64, String> {
+pub(crate) fn positive(s: &str) -> Result<f64, String> {
     let v = finite(s)?;
     if v > 0.0 { Ok(v) } else { Err(format!("must be > 0, got {v}")) }
 }

@@ -10,12 +10,15 @@ mod error;
 mod fully;
 mod inputs;
 mod linearize;
+mod loop_args;
+mod loops;
 mod lqr;
 mod mode;
 mod noise;
 mod output;
 mod region;
 mod roots;
+mod sampled;
 mod simulate;
 mod sweep;
 mod under;
@@ -56,5 +59,6 @@ fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Region(a) => region::run(a, cli.format),
         Command::Lqr(a) => lqr::run(a, cli.format),
         Command::Noise(a) => noise::run(a, cli.format),
+        Command::Sampled(a) => sampled::run(a, cli.format),
     }
 }

@@ -7,7 +7,9 @@ use wire::ControllerFile;
 
 use crate::args::{Format, Method, RootsArgs};
 use crate::error::CliError;
-use crate::inputs::load_plant;
+use crate::inputs::{LoadedPlant, load_plant};
+use crate::loop_args::VelocityArg;
+use crate::loops::{digital, state_source};
 use crate::output::{RootJson, print_json, root_text};
 
 #[derive(Serialize)]
@@ -32,6 +34,7 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
             "pdp: u = -P q(t) - D q(t - tau)",
             p.tau_s,
         ),
+        (None, Some(l)) if l.is_position_only() => return sampled(args, &loaded, &c, format),
         (None, Some(l)) => {
             (DelayedSecondOrder::lqr(&loaded.linear, &matrix(&l.state_gain)), "lqr: u = -K [q; q']", 0.0)
         }
@@ -93,6 +96,54 @@ fn pade(system: &DelayedSecondOrder, order: usize, window: f64, format: Format) 
             println!("approximate spectral abscissa {:.10} 1/s", json.abscissa);
             for (re, im) in &json.roots {
                 println!("  {re:>14.8} {} {:.8}i", if *im < 0.0 { '-' } else { '+' }, im.abs());
+            }
+            Ok(())
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SampledJson {
+    plant: String,
+    controller: String,
+    law: String,
+    rate_hz: f64,
+    spectral_radius: f64,
+    decay_rate: f64,
+    stable: bool,
+    dominant: Vec<(f64, f64)>,
+}
+
+/// An LQR law on an estimator runs at the tick rate: its loop's stability is
+/// the exact sampled loop's (plant, hold, estimator, gain).
+fn sampled(args: &RootsArgs, loaded: &LoadedPlant, c: &ControllerFile, format: Format) -> Result<(), CliError> {
+    let kalman_rate = c.lqr.as_ref().and_then(|l| l.kalman.as_ref()).map(|k| k.rate_hz);
+    let rate = args.rate.or(kalman_rate).unwrap_or(1000.0);
+    let controller = digital(c, &args.controller, rate, VelocityArg::Sensor)?;
+    let stability = designer::sampled::SampledLoop::new(&loaded.linear, &controller, rate, 0.0)
+        .and_then(|l| l.stability())
+        .map_err(|e| CliError::failed(format!("{}: {e}", args.controller.display())))?;
+    let json = SampledJson {
+        plant: loaded.file.name.clone(),
+        controller: args.controller.display().to_string(),
+        law: format!("lqr on a {} estimate: u_k = -K x̂_k, sampled", state_source(c, VelocityArg::Sensor)),
+        rate_hz: rate,
+        spectral_radius: stability.radius,
+        decay_rate: stability.decay_rate,
+        stable: stability.radius < 1.0,
+        dominant: stability.dominant.iter().map(|z| (z.re, z.im)).collect(),
+    };
+    match format {
+        Format::Json => print_json(&json),
+        Format::Text | Format::Csv => {
+            println!("{} under {} ({}) at {} Hz", json.plant, json.controller, json.law, json.rate_hz);
+            let verdict = if json.stable { "asymptotically stable" } else { "NOT stable" };
+            println!(
+                "sampled loop: spectral radius {:.9}, decay rate ln(rho) * rate = {:.6} 1/s: {verdict}",
+                json.spectral_radius, json.decay_rate
+            );
+            for (re, im) in &json.dominant {
+                println!("  z = {re:.9} {} {:.9}i", if *im < 0.0 { '-' } else { '+' }, im.abs());
             }
             Ok(())
         }

@@ -2,15 +2,18 @@
 
 use designer::care::CareError;
 use designer::critical::Direction;
+use designer::noise::SensorNoise;
+use designer::sampled::{DigitalController, SampledLoop};
 use designer::spectrum::SpectrumOptions;
 use designer::under::design::{TauChoice, UnderActuatedDesign, UnderActuatedError, design_under};
+use designer::under::noise_optimal::{NoiseOptimalError, NoiseOptimized, optimize_noise};
 use designer::under::optimize::{Optimized, optimize};
 use designer::under::step1::Step1Error;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use wire::{ControllerFile, PdpLaw};
 
-use crate::args::{Format, TauArg, UnderArgs};
+use crate::args::{Format, Objective, TauArg, UnderArgs};
 use crate::error::CliError;
 use crate::inputs::{LoadedPlant, load_plant, write_file};
 use crate::output::{print_json, rows};
@@ -35,6 +38,8 @@ struct Json {
     tau: f64,
     abscissa: f64,
     optimized: Option<OptimizedJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    noise_optimized: Option<NoiseOptimizedJson>,
     controller_file: Option<String>,
 }
 
@@ -66,6 +71,20 @@ struct CrossingJson {
     tau: f64,
     omega: f64,
     direction: &'static str,
+}
+
+#[derive(Serialize)]
+struct NoiseOptimizedJson {
+    kdp: Vec<Vec<f64>>,
+    tau: f64,
+    abscissa: f64,
+    decay_margin: f64,
+    position_noise_power: f64,
+    predicted_position_rms: Vec<f64>,
+    predicted_input_rms: Vec<f64>,
+    /// The exact sampled RMS of the design before optimizing.
+    design_position_rms: Vec<f64>,
+    evaluations: usize,
 }
 
 #[derive(Serialize)]
@@ -135,18 +154,36 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
             if stable.is_empty() { "none".to_owned() } else { stable.join(", ") }
         )));
     }
-    let optimized = args.optimize.then(|| {
+    let optimized = (args.optimize == Some(Objective::Decay)).then(|| {
         eprintln!("pdp-design: optimizing Kdp and tau together (about 1000 spectra, some seconds)");
         let rate = Some(args.tick_rate);
         optimize(&loaded.linear, &d.step1.kp, &d.sensitivity, &d.kdp, d.tau, args.tau_max, rate, &options)
     });
+    let for_noise = match args.optimize {
+        Some(Objective::Noise) => Some(noise_design(args, &loaded, &d)?),
+        _ => None,
+    };
     if let Some(out) = &args.out {
-        let (kdp, tau, abscissa) =
-            optimized.as_ref().map_or((&d.kdp, d.tau, d.abscissa), |o| (&o.kdp, o.tau, o.abscissa));
+        let (kdp, tau, abscissa) = match (&optimized, &for_noise) {
+            (Some(o), _) => (&o.kdp, o.tau, o.abscissa),
+            (None, Some(o)) => (&o.kdp, o.tau, o.abscissa),
+            (None, None) => (&d.kdp, d.tau, d.abscissa),
+        };
         write_file(out, &controller(&loaded, &d.step1.kp, kdp, tau, abscissa).to_toml_string())?;
     }
-    let json =
+    let mut json =
         to_json(&loaded, &d, source, interval, optimized.as_ref(), args.out.as_ref().map(|p| p.display().to_string()));
+    json.noise_optimized = for_noise.map(|o| NoiseOptimizedJson {
+        kdp: rows(&o.kdp),
+        tau: o.tau,
+        abscissa: o.abscissa,
+        decay_margin: args.decay_margin,
+        position_noise_power: args.position_noise_power,
+        predicted_position_rms: o.covariance.position_rms(),
+        predicted_input_rms: o.covariance.input_rms(),
+        design_position_rms: sampled_rms(&loaded, &d, args).unwrap_or_default(),
+        evaluations: o.evaluations,
+    });
     match format {
         Format::Json => print_json(&json),
         Format::Text | Format::Csv => {
@@ -154,6 +191,41 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
             Ok(())
         }
     }
+}
+
+/// The noise-optimal design (`--optimize noise`) from the design `d`.
+fn noise_design(args: &UnderArgs, loaded: &LoadedPlant, d: &UnderActuatedDesign) -> Result<NoiseOptimized, CliError> {
+    eprintln!("pdp-design: optimizing Kdp and tau together for the least predicted angle RMS (some seconds)");
+    let noise = noise_of(args);
+    optimize_noise(
+        &loaded.linear,
+        &d.step1.kp,
+        &d.sensitivity,
+        &d.kdp,
+        d.tau,
+        args.tau_max,
+        args.tick_rate,
+        &noise,
+        args.decay_margin,
+    )
+    .map_err(|e| match e {
+        e @ NoiseOptimalError::StartTooSlow { .. } => {
+            CliError::input(format!("--decay-margin {}: {e}", args.decay_margin))
+        }
+        e => CliError::failed(e),
+    })
+}
+
+fn noise_of(args: &UnderArgs) -> SensorNoise {
+    SensorNoise { position_power: args.position_noise_power, velocity_power: 0.0, sample_time_s: 1.0 / args.tick_rate }
+}
+
+/// The exact sampled RMS of the design `d` itself, for comparison.
+fn sampled_rms(loaded: &LoadedPlant, d: &UnderActuatedDesign, args: &UnderArgs) -> Option<Vec<f64>> {
+    let taps = (d.tau * args.tick_rate).round().max(1.0) as usize;
+    let c = DigitalController::pdp(&(&d.step1.kp + &d.kdp), &-&d.kdp, taps);
+    let l = SampledLoop::new(&loaded.linear, &c, args.tick_rate, 0.0).ok()?;
+    Some(l.covariance(&noise_of(args)).ok()?.position_rms())
 }
 
 /// `tau` rounded to a whole number of ticks (at least one).
@@ -258,6 +330,7 @@ fn to_json(
             abscissa: o.abscissa,
             evaluations: o.evaluations,
         }),
+        noise_optimized: None,
         controller_file,
     }
 }
@@ -291,6 +364,20 @@ fn print_text(j: &Json) {
     let intervals: Vec<String> = j.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
     println!("stable delays: {}", intervals.join(", "));
     println!("tau = {:.6} s: spectral abscissa {:.6} 1/s", j.tau, j.abscissa);
+    if let Some(o) = &j.noise_optimized {
+        println!(
+            "optimized for noise (Kdp and tau together, abscissa at most -{}): Kdp = {:?}, tau = {:.6} s, abscissa {:.6} 1/s; predicted at position noise power {:e} (exact sampled loop): rms {:?} (the design above: {:?}), u rms {:?}; {} points scored",
+            o.decay_margin,
+            o.kdp,
+            o.tau,
+            o.abscissa,
+            o.position_noise_power,
+            o.predicted_position_rms,
+            o.design_position_rms,
+            o.predicted_input_rms,
+            o.evaluations
+        );
+    }
     if let Some(o) = &j.optimized {
         println!(
             "optimized (Kdp and tau together): Kdp = {:?}, tau = {:.6} s, abscissa {:.6} 1/s ({:.2} times the decay rate of the design above; {} spectra)",

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use models::Plant;
+use plant_proc::timing::{Schedule, TimingTrace};
 use wire::PlantFile;
 use wire::bus::args::BusArgs;
 use wire::bus::message::check_capacity;
@@ -18,6 +19,9 @@ pub enum Mode {
     /// Publish tick k, wait for command k, integrate: deterministic, as fast
     /// as the processes go.
     Lockstep,
+    /// Lockstep under the timing of a trace (`--replay`): each command from
+    /// its recorded arrival, misses and lost samples as recorded.
+    Replay,
 }
 
 /// `--safe-state`.
@@ -63,6 +67,13 @@ pub struct Args {
     /// Write every tick's state and input (CSV) here.
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
+    /// Write the timing trace (every tick's arrivals, misses, lateness) here.
+    #[arg(long, value_name = "FILE")]
+    pub timing_trace: Option<PathBuf>,
+    /// `--mode replay`: the timing trace to replay (recorded with
+    /// `--timing-trace`, or made by `pdp-timing synth`).
+    #[arg(long, value_name = "FILE")]
+    pub replay: Option<PathBuf>,
     /// Start of the steady-state window, simulated s (default: half the run).
     #[arg(long, value_name = "S")]
     pub window_start: Option<f64>,
@@ -78,8 +89,8 @@ pub struct Args {
     /// Wait for a recorder to subscribe before tick 0.
     #[arg(long)]
     pub wait_for_recorder: bool,
-    /// Wall mode: enter the safe state after this many consecutive ticks
-    /// without an on-time command (0: no watchdog).
+    /// Enter the safe state after this many consecutive ticks without an
+    /// on-time command (0: no watchdog).
     #[arg(long, value_name = "TICKS", default_value_t = 20)]
     pub watchdog: u64,
     /// What the safe state applies.
@@ -103,6 +114,7 @@ pub struct Setup {
     pub names: Vec<String>,
     pub ticks: u64,
     pub window_s: [f64; 2],
+    pub schedule: Schedule,
 }
 
 impl Args {
@@ -146,13 +158,33 @@ impl Args {
         if !(start >= 0.0 && start < end) {
             return Err(Failure::input(format!("--window-start {start}: must be in [0, {end}) s")));
         }
-        for (flag, path) in [("--summary", &self.summary), ("--trace", &self.trace)] {
+        for (flag, path) in
+            [("--summary", &self.summary), ("--trace", &self.trace), ("--timing-trace", &self.timing_trace)]
+        {
             if let Some(p) = path
                 && p.parent().is_some_and(|d| !d.as_os_str().is_empty() && !d.is_dir())
             {
                 return Err(Failure::input(format!("{flag} {}: its folder does not exist", p.display())));
             }
         }
-        Ok(Setup { names: plant.coordinates(), plant, ticks, window_s: [start, end] })
+        let schedule = self.schedule(ticks)?;
+        Ok(Setup { names: plant.coordinates(), plant, ticks, window_s: [start, end], schedule })
+    }
+
+    /// The schedule of lockstep or replay: the ideal one, or the trace's.
+    fn schedule(&self, ticks: u64) -> Result<Schedule, Failure> {
+        let ideal = Schedule::Ideal { period_ns: 1_000_000_000 / u64::from(self.rate) };
+        match (self.mode, &self.replay) {
+            (Mode::Replay, None) => Err(Failure::input("--mode replay needs --replay FILE (a timing trace)")),
+            (Mode::Replay, Some(path)) => {
+                let schedule = Schedule::recorded(TimingTrace::load(path)?);
+                match schedule.mismatch(self.rate, ticks) {
+                    Some(why) => Err(Failure::input(format!("{}: timing trace of another run: {why}", path.display()))),
+                    None => Ok(schedule),
+                }
+            }
+            (_, Some(_)) => Err(Failure::input("--replay: only with --mode replay")),
+            (_, None) => Ok(ideal),
+        }
     }
 }

@@ -1,83 +1,94 @@
-//! Lockstep: publish tick k, sleep until command k arrives, integrate with
-//! it held over the tick. No clock: deterministic, and equal to the
-//! in-process loop, even across a restart of noise-proc.
+//! Lockstep and replay: no clock. For each tick k the plant publishes the
+//! measurement (unless the schedule says the sample was lost), sleeps until
+//! the commands the schedule takes in at tick k have arrived, admits each
+//! at its scheduled instant and closes the tick by the tick policy. Plain
+//! lockstep follows the ideal schedule (command k at the start of tick k);
+//! replay a timing trace. Deterministic, and equal to the in-process loop,
+//! even across a restart of noise-proc.
 
 use std::time::{Duration, Instant};
 
 use plant_proc::run::Run;
-use plant_proc::sim::Switch;
-use plant_proc::watchdog::SafeState;
-use wire::bus::message::{Command, MAX_INPUTS};
+use plant_proc::timing::Schedule;
+use wire::bus::message::Command;
 use wire::bus::os;
 use wire::cli::Failure;
 
-use crate::ports::Ports;
+use crate::ports::{Announcer, Ports};
 
-/// Runs `ticks` ticks; `silence` is how long a command may take; commands
-/// beyond `input_limit` are clamped; a tick whose command is rejected runs
-/// in the safe state `safe` (and counts as missed).
+/// Commands received before their tick, by `seq % INBOX`: a command may
+/// arrive this many ticks before the schedule takes it in.
+const INBOX: usize = 4096;
+
+/// Runs `ticks` ticks of `schedule`; `silence` is how long a command may
+/// take. With `scheduled_latency` the summary's loop latency is the
+/// schedule's (a replay), else the bus's (lockstep).
 pub fn run(
     ports: &Ports,
     run: &mut Run,
     ticks: u64,
     silence: Duration,
-    input_limit: Option<f64>,
-    safe: SafeState,
+    schedule: &Schedule,
+    scheduled_latency: bool,
+    announcer: &mut Announcer,
 ) -> Result<(), Failure> {
-    let m = run.sim().plant().inputs();
-    let mut last = [0.0; MAX_INPUTS];
+    let period = run.sim().period_ns();
+    let mut inbox: Vec<Option<(Command, u64)>> = vec![None; INBOX];
+    let mut published = 0;
     for k in 0..ticks {
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
         }
-        let published = ports.publish_measurement(run).map_err(Failure::failed)?;
-        let command = await_command(ports, run, k, silence, input_limit)?;
-        let arrival = os::monotonic_ns();
-        run.stats_mut().command(k, arrival.saturating_sub(published), false);
-        match command {
-            Some(u) => last = u,
-            None => {
-                run.stats_mut().missed();
-                if safe == SafeState::Zero {
-                    last = [0.0; MAX_INPUTS];
-                }
-            }
+        if schedule.delivered(k) {
+            published = ports.publish_measurement(run).map_err(Failure::failed)?;
         }
-        run.close_tick(&[Switch::new(0, &last[..m])]);
+        for a in schedule.arrivals(k) {
+            let (command, received) = await_command(ports, run, &mut inbox, a.seq, k, silence)?;
+            let latency = if scheduled_latency {
+                a.at_ns.saturating_sub(a.seq * period)
+            } else {
+                received.saturating_sub(published)
+            };
+            run.admit(&command, a.at_ns, latency, &mut |n| announcer.notice(n));
+        }
+        run.close(schedule.late_ns(k), &mut |n| announcer.notice(n));
+        announcer.result().map_err(Failure::failed)?;
     }
     Ok(())
 }
 
-/// Sleeps on the command topic until the command for tick `k` arrives;
-/// `None` if it was rejected.
+/// Sleeps on the command topic until the command for tick `seq` is in the
+/// inbox (the plant is closing tick `k`); returns it and when it came.
 fn await_command(
     ports: &Ports,
-    run: &mut Run,
+    run: &Run,
+    inbox: &mut [Option<(Command, u64)>],
+    seq: u64,
     k: u64,
     silence: Duration,
-    input_limit: Option<f64>,
-) -> Result<Option<[f64; MAX_INPUTS]>, Failure> {
+) -> Result<(Command, u64), Failure> {
     let since = Instant::now();
-    let mut found = None;
     loop {
+        let now = os::monotonic_ns();
         ports
             .commands
             .drain(|c: &Command| {
-                if c.seq != k || found.is_some() {
-                    return; // a stale command of an earlier tick, or a second answer
+                let slot = &mut inbox[c.seq as usize % INBOX];
+                if slot.is_none_or(|(held, _)| held.seq != c.seq) {
+                    *slot = Some((*c, now)); // the first answer for a tick counts
                 }
-                found = Some(ports.admit(run, c, input_limit));
             })
             .map_err(Failure::failed)?;
-        if let Some(verdict) = found {
-            return Ok(verdict.map_err(Failure::failed)?.map(|c| c.u));
+        if let Some((c, at)) = inbox[seq as usize % INBOX].filter(|(c, _)| c.seq == seq) {
+            inbox[seq as usize % INBOX] = None;
+            return Ok((c, at));
         }
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
         }
         if since.elapsed() > silence {
             return Err(Failure::failed(format!(
-                "no valid command for tick {k} within {:.1} s (is controller-proc running?)",
+                "no command for tick {seq} within {:.1} s (is controller-proc running?)",
                 silence.as_secs_f64()
             )));
         }
@@ -85,7 +96,7 @@ fn await_command(
         // offer it again after each silent wait. noise-proc forwards it (the
         // same sample again: the noise is a function of the tick), and the
         // controller and the recorder drop a tick they have seen.
-        if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? {
+        if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? && seq == k {
             ports.publish_measurement(run).map_err(Failure::failed)?;
         }
     }

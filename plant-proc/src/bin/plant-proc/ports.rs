@@ -2,8 +2,8 @@
 
 use std::time::{Duration, Instant};
 
+use plant_proc::policy::{Notice, PolicyConfig};
 use plant_proc::run::Run;
-use plant_proc::validate::{Verdict, validate};
 use wire::bus::message::{Command, EventKind, FLAG_END_OF_RUN, PlantEvent};
 use wire::bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
 use wire::bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
@@ -34,49 +34,9 @@ impl Ports {
         Ok(m.stamps.plant_publish_ns)
     }
 
-    /// Publishes a plant event about tick `seq`.
-    pub fn event(&self, run: &Run, kind: EventKind, seq: u64) -> Result<(), BusError> {
-        let t = run.sim().sim_time_ns(seq);
-        self.events.publish(PlantEvent::new(kind, seq, t, os::monotonic_ns())).map(|_| ())
-    }
-
-    /// Validates `command` ([`validate`]) with the input limit `limit`;
-    /// counts and announces a rejection (an event each) or a clamp (an event
-    /// at the first of consecutive clamped ticks), with a line on stderr for
-    /// the first of each. Returns the command to apply, if any.
-    pub fn admit(&self, run: &mut Run, command: &Command, limit: Option<f64>) -> Result<Option<Command>, BusError> {
-        let m = run.sim().plant().inputs();
-        match validate(command, m, limit) {
-            Verdict::Apply(c) => Ok(Some(c)),
-            Verdict::Clamped(c) => {
-                let (count, starts_run) = run.stats_mut().clamped(c.seq);
-                if starts_run {
-                    if count == 1 {
-                        wire::say!(
-                            "plant-proc: clamped the command for tick {} to the input limit (further clamps are counted, and announced once per run of ticks)",
-                            c.seq
-                        );
-                    }
-                    self.event(run, EventKind::CommandClamped, c.seq)?;
-                }
-                Ok(Some(c))
-            }
-            Verdict::Reject => {
-                if run.stats_mut().rejected() == 1 {
-                    let why = if command.inputs as usize == m {
-                        "a value is not finite".to_owned()
-                    } else {
-                        format!("{} inputs for a plant of {m}", command.inputs)
-                    };
-                    wire::say!(
-                        "plant-proc: rejected the command for tick {}: {why} (further rejections are counted, not printed)",
-                        command.seq
-                    );
-                }
-                self.event(run, EventKind::CommandRejected, command.seq)?;
-                Ok(None)
-            }
-        }
+    /// Publishes a plant event about tick `seq` (of `period_ns`).
+    pub fn event(&self, kind: EventKind, seq: u64, period_ns: u64) -> Result<(), BusError> {
+        self.events.publish(PlantEvent::new(kind, seq, seq * period_ns, os::monotonic_ns())).map(|_| ())
     }
 
     /// The last measurement, flagged as the end of the run, and the
@@ -86,7 +46,12 @@ impl Ports {
         m.flags = FLAG_END_OF_RUN;
         m.stamps.plant_publish_ns = os::monotonic_ns();
         self.measurement.publish(m)?;
-        self.event(run, EventKind::EndOfRun, run.sim().tick())
+        self.event(EventKind::EndOfRun, run.sim().tick(), run.sim().period_ns())
+    }
+
+    /// The announcer of a run's notices under `policy`.
+    pub fn announcer<'a>(&'a self, policy: &PolicyConfig) -> Announcer<'a> {
+        Announcer { ports: self, policy: *policy, failure: None }
     }
 
     /// Which of noise-proc and controller-proc have no live process in the
@@ -119,5 +84,67 @@ impl Ports {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
+    }
+}
+
+/// Announces the tick policy's notices: a plant event each, and a line on
+/// stderr for a trip, a resume and the first rejection or clamp.
+pub struct Announcer<'a> {
+    ports: &'a Ports,
+    policy: PolicyConfig,
+    failure: Option<BusError>,
+}
+
+impl Announcer<'_> {
+    /// One notice.
+    pub fn notice(&mut self, notice: Notice) {
+        let (kind, seq) = match notice {
+            Notice::Missed(k) => (EventKind::DeadlineMiss, k),
+            Notice::Tripped(k) => {
+                wire::say!(
+                    "plant-proc: watchdog: no on-time command for {} ticks: safe state ({}) from tick {k}{}",
+                    self.policy.watchdog,
+                    self.policy.safe.describe(),
+                    self.ports.missing_peers()
+                );
+                (EventKind::WatchdogTrip, k)
+            }
+            Notice::Resumed(k) => {
+                wire::say!("plant-proc: watchdog: on-time commands again: resuming at tick {k}");
+                (EventKind::WatchdogResume, k)
+            }
+            Notice::Rejected { seq, count, inputs } => {
+                if count == 1 {
+                    let m = self.policy.inputs;
+                    let why = if inputs as usize == m {
+                        "a value is not finite".to_owned()
+                    } else {
+                        format!("{inputs} inputs for a plant of {m}")
+                    };
+                    wire::say!(
+                        "plant-proc: rejected the command for tick {seq}: {why} (further rejections are counted, not printed)"
+                    );
+                }
+                (EventKind::CommandRejected, seq)
+            }
+            Notice::Clamped { seq, count } => {
+                if count == 1 {
+                    wire::say!(
+                        "plant-proc: clamped the command for tick {seq} to the input limit (further clamps are counted, and announced once per run of ticks)"
+                    );
+                }
+                (EventKind::CommandClamped, seq)
+            }
+        };
+        if let Err(e) = self.ports.event(kind, seq, self.policy.period_ns)
+            && self.failure.is_none()
+        {
+            self.failure = Some(e);
+        }
+    }
+
+    /// The first failure to publish an event, if any.
+    pub fn result(&mut self) -> Result<(), BusError> {
+        self.failure.take().map_or(Ok(()), Err)
     }
 }
