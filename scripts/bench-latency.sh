@@ -46,7 +46,6 @@ esac
 
 if [ -z "${PDP_BIN:-}" ]; then
     build_stack >/dev/null 2>&1 || build_stack
-    build_release -p bench >/dev/null 2>&1 || build_release -p bench
     PDP_BIN=$BIN
 fi
 mkdir -p "$out"

@@ -1,50 +1,69 @@
 #!/usr/bin/env bash
-# Sensor-noise robustness of PDP against LQR (the paper's Fig. 8), measured
-# through the process stack: for each noise level and seed, the paper's PDP
-# design, the optimized PDP design, LQR reading a noisy velocity sensor and
-# LQR differencing the noisy positions, each a full stack run
-# (scripts/run-stack.sh). Then a report in DIR: report.md, results.json,
-# results.csv, SVG figures (and PNGs with rsvg-convert), the linearized
-# prediction beside every measured RMS, and two Rerun recordings.
+# Sensor-noise robustness of PDP against LQR and the position-only
+# estimators (the paper's Fig. 8), measured through the process stack under
+# timings from ideal to this machine's wall clock: for each timing, noise
+# level and seed, every controller found in controllers/ (the paper's PDP,
+# the fastest and the noise-optimal PDP, LQR on a velocity sensor as noisy
+# as the angles and 100 times noisier, LQR differencing the angles, LQR on
+# a filtered derivative, LQG), each a full stack run (scripts/run-stack.sh).
+# The wall runs record their timing traces; a timing model is fitted to
+# them; the replays and synthetic timings run in lockstep. Then a report in
+# DIR: report.md (the verdict per timing and level, the crossover in the
+# miss probability, which part of the timing does it), results.json,
+# results.csv, SVG figures (PNGs with rsvg-convert), and Rerun recordings of
+# a wall run beside its replay.
 #
-#   scripts/bench-noise.sh [--quick] [--mode wall|lockstep] [--plant FILE]
-#       [--noise-levels P1,P2,...] [--seeds N] [--duration S]
-#       [--velocity-power-ratio R] [--out DIR] [--no-recordings]
+#   scripts/bench-noise.sh [--quick] [--plant FILE] [--levels P1,P2,...]
+#       [--timings T1,T2,...] [--timing-level P] [--timing-model FILE]
+#       [--contenders ID,...] [--seeds N] [--duration S] [--out DIR]
+#       [--no-recordings]
 #
-# Defaults: wall clock (realistic timing), levels 1e-12 to 1e-5 rad^2 s,
-# 5 seeds, 20 s per run, out/noise-MODE. --quick: 3 levels, 3 seeds, 5 s
-# (out/noise-MODE-quick). Interrupt it at any time: running it again with
-# the same flags skips every finished run.
+# Timings: wall, ideal, replay, model:SCALE[:no-jitter|:no-misses|:no-stalls|
+# :no-lost], misses:P, each optionally @LEVEL (see `noise-study plan --help`).
+# Defaults: the full study (about 2.5 h here): levels 1e-12 to 1e-5 on the
+# wall clock and ideal, 5 seeds, 20 s per run; at 1e-8 the replays, this
+# machine's timing at 0.5, 1, 2 and 5 times and without each ingredient; at
+# 1e-10 random misses from 1e-5 to 1e-2. --quick (at most 6 min): levels
+# 1e-10 and 1e-8, 2 seeds, 5 s. Interrupt it at any time: running it again
+# with the same flags skips every finished run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-noise: $*" >&2; exit 2; }
 
-quick= mode=wall plant=plants/dip-cart.toml levels= seeds= duration= ratio=1 out= recordings=yes
+quick= plant=plants/dip-cart.toml levels= timings= timing_level= model= contenders= seeds= duration= out= recordings=yes
 while [ $# -gt 0 ]; do
     case "$1" in --quick|--no-recordings|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in
         --quick) quick=yes; shift;;
-        --mode) mode=$2; shift 2;;
         --plant) plant=$2; shift 2;;
-        --noise-levels) levels=$2; shift 2;;
+        --levels) levels=$2; shift 2;;
+        --timings) timings=$2; shift 2;;
+        --timing-level) timing_level=$2; shift 2;;
+        --timing-model) model=$2; shift 2;;
+        --contenders) contenders=$2; shift 2;;
         --seeds) seeds=$2; shift 2;;
         --duration) duration=$2; shift 2;;
-        --velocity-power-ratio) ratio=$2; shift 2;;
         --out) out=$2; shift 2;;
         --no-recordings) recordings=; shift;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
 done
-case "$mode" in wall|lockstep) ;; *) die "--mode $mode: use wall or lockstep";; esac
+misses=misses:1e-5@1e-10,misses:3e-5@1e-10,misses:1e-4@1e-10,misses:3e-4@1e-10,misses:1e-3@1e-10,misses:3e-3@1e-10,misses:1e-2@1e-10
 if [ -n "$quick" ]; then
-    levels=${levels:-1e-10,1e-8,1e-6} seeds=${seeds:-3} duration=${duration:-5} out=${out:-out/noise-$mode-quick}
+    levels=${levels:-1e-10,1e-8} seeds=${seeds:-2} duration=${duration:-5} out=${out:-out/noise-quick}
+    timings=${timings:-wall@1e-8,ideal,replay@1e-8,model:1@1e-8,model:2@1e-8,misses:1e-5@1e-10,misses:1e-4@1e-10,misses:3e-4@1e-10,misses:1e-3@1e-10,misses:3e-3@1e-10,misses:1e-2@1e-10}
 fi
-out=${out:-out/noise-$mode}
-plan_args=("--plant=$plant" "--mode=$mode" "--out=$out" "--velocity-power-ratio=$ratio")
+ablations=model:1:no-jitter@1e-8,model:1:no-misses@1e-8,model:1:no-stalls@1e-8,model:1:no-lost@1e-8
+timings=${timings:-wall,ideal,replay@1e-8,model:0.5@1e-8,model:1@1e-8,model:2@1e-8,model:5@1e-8,$ablations,$misses}
+out=${out:-out/noise}
+plan_args=("--plant=$plant" "--out=$out" "--timings=$timings")
 [ -n "$levels" ] && plan_args+=("--levels=$levels")
+[ -n "$timing_level" ] && plan_args+=("--timing-level=$timing_level")
+[ -n "$model" ] && plan_args+=("--timing-model=$model")
+[ -n "$contenders" ] && plan_args+=("--contenders=$contenders")
 [ -n "$seeds" ] && plan_args+=("--seeds=$seeds")
 [ -n "$duration" ] && plan_args+=("--duration=$duration")
 
@@ -53,64 +72,79 @@ if [ -n "${PDP_BIN:-}" ]; then
     BIN=$PDP_BIN # the tests' own build
 else
     build_stack >/dev/null 2>&1 || build_stack
-    build_release -p bench >/dev/null 2>&1 || build_release -p bench
 fi
 plan=$("$BIN/noise-study" plan "${plan_args[@]}") || exit $?
 study=$out/study.json
-read -r rate run_s window rest < <(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); g = lambda v: f"{v:g}"; print(g(s["rate_hz"]), g(s["duration_s"]), g(s["window_start_s"]), ",".join(g(v) for v in s["initial"]), g(s["levels"][len(s["levels"]) // 2]))' "$study")
-rest_q=${rest% *} middle_level=${rest#* }
+read -r rate run_s window initial < <(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); g = lambda v: f"{v:g}"; print(g(s["rate_hz"]), g(s["duration_s"]), g(s["window_start_s"]), ",".join(g(v) for v in s["initial"]))' "$study")
 
 done_already() { [ -f "$1" ] && grep -q '"completed": true' "$1"; }
+# A wall run costs its duration plus about 1 s to start and stop the set;
+# lockstep about 13k ticks/s plus 0.2 s.
+cost() { awk -v m="$1" -v d="$run_s" -v r="$rate" 'BEGIN { print (m == "wall" ? d + 1 : d * r / 13000 + 0.2) }'; }
 total=$(printf '%s\n' "$plan" | wc -l)
-todo=0
-while IFS=$'\t' read -r _ _ _ _ _ _ summary; do done_already "$summary" || todo=$((todo + 1)); done <<< "$plan"
-# A run costs its duration on the wall clock (lockstep: about 10k ticks/s)
-# plus about 1.5 s to start and stop the set.
-per_run=$(awk -v m="$mode" -v d="$run_s" -v r="$rate" 'BEGIN { printf "%.1f", (m == "wall" ? d : d * r / 10000) + 1.5 }')
-estimate=$(awk -v n="$todo" -v p="$per_run" 'BEGIN { printf "%.0f", n * p / 60 + 0.5 }')
-echo "bench-noise: $total runs in $out ($((total - todo)) already done): $todo to run, about $estimate min ($per_run s each)" >&2
-
-finished=0 spent=0
-while IFS=$'\t' read -r id controller velocity power vpower seed summary; do
+todo=0 estimate=0
+while IFS=$'\t' read -r _ _ _ _ _ _ summary mode _ _; do
     done_already "$summary" && continue
-    t0=$SECONDS
-    status=0
+    todo=$((todo + 1))
+    estimate=$(awk -v e="$estimate" -v c="$(cost "$mode")" 'BEGIN { print e + c }')
+done <<< "$plan"
+echo "bench-noise: $total runs in $out ($((total - todo)) already done): $todo to run, about $(awk -v e="$estimate" 'BEGIN { printf "%.0f", e / 60 + 0.5 }') min" >&2
+
+finished=0 t_start=$SECONDS expected_done=0
+run_one() { # id controller velocity power vpower seed summary mode timing_out replay
+    local id=$1 controller=$2 velocity=$3 power=$4 vpower=$5 seed=$6 summary=$7 mode=$8 timing_out=$9 replay=${10}
+    local extra=() status=0 t0=$SECONDS
+    [ "$timing_out" = - ] || extra+=(--timing-trace "$timing_out.partial")
+    [ "$replay" = - ] || extra+=(--replay "$replay")
     PDP_BIN="$BIN" scripts/run-stack.sh --plant "$plant" --controller "$controller" --velocity "$velocity" \
-        --mode "$mode" --rate "$rate" --duration "$run_s" --window-start "$window" --initial "$rest_q" \
-        --noise-power "$power" --velocity-noise-power "$vpower" --seed "$seed" \
+        --mode "$mode" --rate "$rate" --duration "$run_s" --window-start "$window" --initial "$initial" \
+        --noise-power "$power" --velocity-noise-power "$vpower" --seed "$seed" "${extra[@]}" \
         --label "$id" --summary "$summary.partial" --domain "bench-noise-$$" > "$out/runs/$id.log" 2>&1 || status=$?
     if [ "$status" = 130 ] || [ "$status" = 143 ]; then
         echo "bench-noise: interrupted during $id; $finished runs finished now. Run the same command again to resume." >&2
         exit 130
     fi
     if [ "$status" = 0 ] && done_already "$summary.partial"; then
+        [ "$timing_out" = - ] || mv "$timing_out.partial" "$timing_out"
         mv "$summary.partial" "$summary"
     else
         echo "bench-noise: $id failed (status $status; log $out/runs/$id.log): left for the next resume" >&2
     fi
-    finished=$((finished + 1)) spent=$((spent + SECONDS - t0))
-    left=$((todo - finished))
-    eta=$(awk -v s="$spent" -v f="$finished" -v l="$left" 'BEGIN { printf "%d:%02d", int(s / f * l / 60), int(s / f * l) % 60 }')
-    echo "[$((total - todo + finished))/$total] $id  ($((SECONDS - t0)) s; about $eta left)" >&2
+    finished=$((finished + 1))
+    expected_done=$(awk -v e="$expected_done" -v c="$(cost "$mode")" 'BEGIN { print e + c }')
+    local left
+    left=$(awk -v s="$((SECONDS - t_start))" -v d="$expected_done" -v t="$estimate" 'BEGIN { printf "%.1f", (t - d) * (s > 0 ? s / d : 1) / 60 }')
+    echo "[$((total - todo + finished))/$total] $id  ($((SECONDS - t0)) s; about $left min left)" >&2
+}
+# The wall runs first: the replays need their traces, the model their timing.
+while IFS=$'\t' read -r -a f; do
+    [ "${f[7]}" = wall ] && ! done_already "${f[6]}" && run_one "${f[@]}"
+done <<< "$plan"
+"$BIN/noise-study" timing --out "$out" >&2
+while IFS=$'\t' read -r -a f; do
+    [ "${f[7]}" != wall ] && ! done_already "${f[6]}" && run_one "${f[@]}"
 done <<< "$plan"
 
 if [ -n "$recordings" ]; then
+    # A wall run beside its replay, for the paper's PDP and the differenced
+    # LQR, from the paper's initial angles at the first level.
     mkdir -p "$out/recordings"
-    # Fig. 7-8 style: from the paper's initial angles, at the middle level.
-    level=$middle_level
-    initial=$(printf '%s' "$rest_q" | sed 's/[^,]*/0.05/g')
-    for pick in pdp-paper lqr-sensor; do
-        line=$(printf '%s\n' "$plan" | awk -F'\t' -v p="${pick}_" 'index($1, p) == 1 { print; exit }')
+    level=$(printf '%s\n' "$plan" | awk -F'\t' '$8 == "wall" { print $4; exit }')
+    start=$(printf '%s' "$initial" | sed 's/[^,]*/0.05/g')
+    for pick in pdp-paper lqr-difference; do
+        line=$(printf '%s\n' "$plan" | awk -F'\t' -v p="_${pick}_" '$8 == "wall" && index($1, p) { print; exit }')
         [ -n "$line" ] || continue
-        IFS=$'\t' read -r _ controller velocity _ _ _ _ <<< "$line"
-        rrd="$out/recordings/${pick}_P=${level}_from_${initial//,/_}.rrd"
-        [ -f "$rrd" ] && continue
-        step "recording $pick at P = $level from q = ($initial)"
-        PDP_BIN="$BIN" scripts/run-stack.sh --plant "$plant" --controller "$controller" --velocity "$velocity" \
-            --mode "$mode" --rate "$rate" --duration "$run_s" --initial "$initial" \
-            --noise-power "$level" --velocity-noise-power "$(awk -v l="$level" -v r="$ratio" 'BEGIN { print l * r }')" \
-            --label "$pick, P = $level" --record "save:$rrd.partial" --domain "bench-noise-$$" > "$out/recordings/$pick.log" 2>&1 \
-            && mv "$rrd.partial" "$rrd" || echo "bench-noise: recording $pick failed (log $out/recordings/$pick.log)" >&2
+        IFS=$'\t' read -r -a f <<< "$line"
+        base="$out/recordings/${pick}_P=${level}"
+        [ -f "${base}_replay.rrd" ] && continue
+        step "recording $pick on the wall clock at P = $level from q = ($start), then its replay"
+        common=(--plant "$plant" --controller "${f[1]}" --velocity "${f[2]}" --rate "$rate" --duration "$run_s"
+            --initial "$start" --noise-power "$level" --velocity-noise-power "${f[4]}" --seed 1 --domain "bench-noise-$$")
+        PDP_BIN="$BIN" scripts/run-stack.sh "${common[@]}" --mode wall --timing-trace "${base}_wall.timing" \
+            --label "$pick, P = $level, wall clock" --record "save:${base}_wall.rrd" > "${base}_wall.log" 2>&1 \
+            && PDP_BIN="$BIN" scripts/run-stack.sh "${common[@]}" --mode replay --replay "${base}_wall.timing" \
+                --label "$pick, P = $level, wall replayed" --record "save:${base}_replay.rrd" > "${base}_replay.log" 2>&1 \
+            || echo "bench-noise: recording $pick failed (logs ${base}_*.log)" >&2
     done
 fi
 

@@ -18,7 +18,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-build_release -p designer
 build_stack
 PDP="$BIN/pdp-design"
 mkdir -p out controllers
@@ -53,6 +52,25 @@ step "§4.2: the paper's Kdp with the best delay, and Kdp and tau optimized toge
 step "§4.2: the LQR baseline (Eq. 57, Q = I, r = 1)"
 "$PDP" lqr --plant plants/dip-cart.toml --out controllers/dip-cart-lqr.toml
 
+step "beyond the paper: a PDP designed for sensor noise (Kdp and tau for the least predicted angle RMS, decay rate at least 1/s)"
+"$PDP" under --plant plants/dip-cart.toml --kdp 13.4,-22.5 --tau 0.14 --optimize noise --decay-margin 1 \
+    --out controllers/dip-cart-pdp-noise.toml
+
+# The controllers PDP competes with when only the angles are measured: the
+# LQR gain on a filtered derivative, and on a Kalman filter (LQG), each
+# tuned for the least predicted angle RMS under this machine's timing
+# (timing/this-machine.toml, scripts/fit-timing.sh: latency jitter and
+# missed commands as a jump-linear system).
+for plant in dip-cart manipulator; do
+    step "$plant: LQR on a filtered derivative and on a Kalman filter, tuned for this machine's timing"
+    [ "$plant" = dip-cart ] || "$PDP" lqr --plant plants/$plant.toml --out controllers/$plant-lqr.toml
+    for estimator in filtered kalman; do
+        name=$([ $estimator = filtered ] && echo lqr-filtered || echo lqg)
+        "$PDP" lqr --plant plants/$plant.toml --estimator $estimator --timing-model timing/this-machine.toml \
+            --out controllers/$plant-$name.toml
+    done
+done
+
 step "Fig. 5: the feasible region of Eq. (36)"
 "$PDP" region --plant plants/dip-cart.toml --out out/fig5.svg
 
@@ -60,9 +78,22 @@ step "Fig. 6: the rightmost root against the delay for three Kdp"
 "$PDP" sweep --plant plants/dip-cart.toml --kdp 13.4,-22.5 --kdp 8,-15 --kdp 25,-40 \
     --tau-max 0.3 --points 301 --out out/fig6.svg
 
-step "every controller file, checked by its exact spectrum"
+step "every controller file, checked by its exact spectrum (an estimator's: the sampled loop's)"
 for c in controllers/dip-cart-*.toml; do
     "$PDP" roots --plant plants/dip-cart.toml --controller "$c" --window 0.5
+done
+
+step "the sampled loops the stack runs at 1 kHz: spectral radius, decay rate, the lowest stable rate"
+"$PDP" sampled --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
+    --controller controllers/dip-cart-lqr.toml --rate 1000 --min-rate
+
+step "predicted angle RMS at P = 1e-10: ideal timing, then this machine's (jitter and misses)"
+for timing in "" "--timing-model timing/this-machine.toml"; do
+    # shellcheck disable=SC2086 # $timing is two words or none
+    "$PDP" noise --plant plants/dip-cart.toml --position-noise-power 1e-10 --velocity-noise-power 1e-10 $timing \
+        --controller controllers/dip-cart-pdp-paper.toml --controller controllers/dip-cart-pdp-noise.toml \
+        --controller controllers/dip-cart-lqr.toml --controller controllers/dip-cart-lqr-filtered.toml \
+        --controller controllers/dip-cart-lqg.toml
 done
 
 step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, no noise"

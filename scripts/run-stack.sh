@@ -19,15 +19,18 @@
 #       [--saturation U] [--label TEXT] [--rt] [--cpu CPUS] \
 #       [--watchdog TICKS] [--safe-state zero|hold] [--after-trip resume|stay] \
 #       [--restart controller,noise] [--max-restarts N] [--input-limit U] \
-#       [--fault-nan-from TICK] \
+#       [--fault-nan-from TICK] [--timing-trace FILE] [--replay FILE] \
 #       [--record save:FILE.rrd|stream:FILE.rrd|connect[:URL]|spawn|none]
+#
+# --mode replay --replay FILE: lockstep under a timing trace (recorded with
+# --timing-trace, or made by pdp-timing synth).
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
 # build, brought up to date first.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
@@ -57,7 +60,7 @@ while [ $# -gt 0 ]; do
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --cpu) cpu=$2; shift 2;;
-        --watchdog|--safe-state|--after-trip|--input-limit) plant_flags+=("$1=$2"); shift 2;;
+        --watchdog|--safe-state|--after-trip|--input-limit|--timing-trace|--replay) plant_flags+=("$1=$2"); shift 2;;
         --fault-nan-from) fault=("$1=$2"); shift 2;;
         --record) record=$2; shift 2;;
         --restart) restart=$2; shift 2;;

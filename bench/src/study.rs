@@ -1,17 +1,21 @@
-//! The study's plan: which controllers, noise levels and seeds, and one
-//! stack run (with its summary file) for each combination.
+//! The study's plan: which controllers, under which timings and noise
+//! levels, with which seeds; one stack run (with its summary file) for each
+//! combination.
 //!
-//! Runs are ordered level by level, seed by seed, with every controller's
-//! run of one (level, seed) next to each other: they share the noise
-//! sequence (noise-proc's samples depend only on the seed), so the
-//! comparison is paired, and on the wall clock they share the machine's
-//! conditions of that moment.
+//! Timings (DESIGN.md, Timing): the wall clock (realistic; each run records
+//! its timing trace), ideal lockstep, the replay of a wall run's own trace,
+//! a trace drawn from the study's timing model at a scale (with or without
+//! each of its ingredients), and i.i.d. misses alone. Runs are ordered
+//! wall first (the replays and the model need their traces), then level by
+//! level and seed by seed, with every controller's run of one (timing,
+//! level, seed) next to each other: they share the noise sequence (a
+//! function of the seed) and the timing trace, so the comparison is paired.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-/// Where a controller's velocities come from.
+/// Where a controller's state comes from besides the positions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Velocity {
@@ -21,6 +25,10 @@ pub enum Velocity {
     Sensor,
     /// Backward differences of the noisy positions over one tick.
     Difference,
+    /// The file's filtered derivative of the positions.
+    Filtered,
+    /// The file's Kalman filter of the positions.
+    Kalman,
 }
 
 impl Velocity {
@@ -30,15 +38,23 @@ impl Velocity {
             Velocity::None => "none",
             Velocity::Sensor => "sensor",
             Velocity::Difference => "difference",
+            Velocity::Filtered => "filtered",
+            Velocity::Kalman => "kalman",
         }
     }
 
-    /// controller-proc's `--velocity` value (PDP ignores it).
+    /// controller-proc's `--velocity` value (a file with an estimator, or
+    /// PDP, ignores it).
     pub fn flag(self) -> &'static str {
         match self {
-            Velocity::None | Velocity::Sensor => "sensor",
             Velocity::Difference => "difference",
+            _ => "sensor",
         }
+    }
+
+    /// Whether the controller sees positions only (PDP or an estimator).
+    pub fn position_only(self) -> bool {
+        self != Velocity::Sensor
     }
 }
 
@@ -53,6 +69,131 @@ pub struct Contender {
     pub file: PathBuf,
     /// Its velocity source.
     pub velocity: Velocity,
+    /// Its velocity sensor's noise power as a multiple of the position noise power.
+    pub velocity_power_ratio: f64,
+}
+
+impl Contender {
+    /// Whether it is PDP.
+    pub fn is_pdp(&self) -> bool {
+        self.velocity == Velocity::None
+    }
+}
+
+/// When the commands of a run arrive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Timing {
+    /// The wall clock: real timing, its trace recorded.
+    Wall,
+    /// Lockstep: every command at the start of its tick.
+    Ideal,
+    /// Lockstep replaying the wall run of the same controller, level and seed.
+    Replay,
+    /// Lockstep replaying a trace drawn from the study's timing model.
+    Model {
+        /// Latencies, miss probability and stall rate times this.
+        scale: f64,
+        /// Ingredients left out: jitter, misses, stalls, lost.
+        without: Vec<String>,
+    },
+    /// Lockstep, each command missing its tick with this probability.
+    Misses {
+        /// The probability.
+        probability: f64,
+    },
+}
+
+/// The ingredients of a timing model that a run may leave out.
+pub const INGREDIENTS: [&str; 4] = ["jitter", "misses", "stalls", "lost"];
+
+impl Timing {
+    /// `wall`, `ideal`, `replay`, `model:S[:no-X...]`, `misses:P`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let mut parts = s.split(':');
+        let kind = parts.next().unwrap_or_default();
+        let number = |v: Option<&str>, what: &str| {
+            v.and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite() && *v >= 0.0)
+                .ok_or_else(|| format!("{s}: {kind} needs {what} (a number >= 0)"))
+        };
+        let timing = match kind {
+            "wall" => Timing::Wall,
+            "ideal" => Timing::Ideal,
+            "replay" => Timing::Replay,
+            "model" => {
+                let scale = number(parts.next(), "a scale")?;
+                let mut without = Vec::new();
+                for w in parts.by_ref() {
+                    let name = w.strip_prefix("no-").filter(|n| INGREDIENTS.contains(n));
+                    without.push(
+                        name.ok_or_else(|| format!("{s}: {w}: use no-jitter, no-misses, no-stalls or no-lost"))?
+                            .to_owned(),
+                    );
+                }
+                Timing::Model { scale, without }
+            }
+            "misses" => {
+                let p = number(parts.next(), "a probability")?;
+                if p > 1.0 {
+                    return Err(format!("{s}: a probability above 1"));
+                }
+                Timing::Misses { probability: p }
+            }
+            _ => return Err(format!("{s}: use wall, ideal, replay, model:SCALE[:no-INGREDIENT...] or misses:P")),
+        };
+        if parts.next().is_some() {
+            return Err(format!("{s}: too many fields"));
+        }
+        Ok(timing)
+    }
+
+    /// Its name in file names and tables.
+    pub fn id(&self) -> String {
+        match self {
+            Timing::Wall => "wall".into(),
+            Timing::Ideal => "ideal".into(),
+            Timing::Replay => "replay".into(),
+            Timing::Model { scale, without } => {
+                let mut id = format!("model-x{scale}");
+                for w in without {
+                    id += &format!("-no-{w}");
+                }
+                id
+            }
+            Timing::Misses { probability } => format!("misses-{probability:e}"),
+        }
+    }
+
+    /// For people.
+    pub fn label(&self) -> String {
+        match self {
+            Timing::Wall => "wall clock".into(),
+            Timing::Ideal => "ideal (lockstep)".into(),
+            Timing::Replay => "wall replayed".into(),
+            Timing::Model { scale, without } if without.is_empty() => format!("{scale}× this machine"),
+            Timing::Model { scale, without } => format!("{scale}× this machine, no {}", without.join(", no ")),
+            Timing::Misses { probability } => format!("misses {probability:e}"),
+        }
+    }
+
+    /// plant-proc's `--mode`.
+    pub fn mode(&self) -> &'static str {
+        match self {
+            Timing::Wall => "wall",
+            Timing::Ideal => "lockstep",
+            _ => "replay",
+        }
+    }
+}
+
+/// A timing and the noise levels it is run at.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Experiment {
+    /// The timing.
+    pub timing: Timing,
+    /// Position noise powers, rad² s, ascending.
+    pub levels: Vec<f64>,
 }
 
 /// The whole study, as `study.json` records it.
@@ -60,8 +201,6 @@ pub struct Contender {
 pub struct Study {
     /// The plant file.
     pub plant: PathBuf,
-    /// `wall` or `lockstep`.
-    pub mode: String,
     /// Tick rate, Hz.
     pub rate_hz: f64,
     /// Length of each run, s.
@@ -70,21 +209,24 @@ pub struct Study {
     pub window_start_s: f64,
     /// Initial positions (at rest).
     pub initial: Vec<f64>,
-    /// Velocity noise power as a multiple of the position noise power.
-    pub velocity_power_ratio: f64,
-    /// Position noise powers, rad² s.
-    pub levels: Vec<f64>,
-    /// Seeds of noise-proc.
+    /// Seeds of noise-proc (and of the synthesized timing).
     pub seeds: Vec<u64>,
     /// The controllers.
     pub contenders: Vec<Contender>,
+    /// The timings, each with its levels.
+    pub experiments: Vec<Experiment>,
+    /// The timing model of the `model` timings; `None`: fitted from the
+    /// study's own wall runs (`DIR/timing-model.toml`).
+    pub timing_model: Option<PathBuf>,
 }
 
 /// One planned stack run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedRun {
-    /// `pdp-paper_1e-9_s3`.
+    /// `wall_pdp-paper_1e-9_s3`.
     pub id: String,
+    /// Index into [`Study::experiments`].
+    pub experiment: usize,
     /// Index into [`Study::contenders`].
     pub contender: usize,
     /// Position noise power.
@@ -93,35 +235,53 @@ pub struct PlannedRun {
     pub seed: u64,
     /// Where its summary goes.
     pub summary: PathBuf,
+    /// The timing trace it records (wall runs).
+    pub timing_out: Option<PathBuf>,
+    /// The timing trace it replays.
+    pub replay: Option<PathBuf>,
 }
 
+/// One candidate contender: id, label, file suffixes (the first that
+/// exists), velocity source, velocity power ratio.
+type Candidate = (&'static str, &'static str, &'static [&'static str], Velocity, f64);
+
+/// The contenders a plant's controller files make, by the repository's naming.
+const CANDIDATES: [Candidate; 8] = [
+    ("pdp-paper", "PDP (paper)", &["pdp-paper", "paper"], Velocity::None, 1.0),
+    ("pdp-optimized", "PDP (fastest decay)", &["pdp-optimized", "fastest"], Velocity::None, 1.0),
+    ("pdp-noise", "PDP (noise-optimal)", &["pdp-noise"], Velocity::None, 1.0),
+    ("lqr-sensor", "LQR, velocity sensor", &["lqr"], Velocity::Sensor, 1.0),
+    ("lqr-sensor-100", "LQR, velocity sensor 100× noisier", &["lqr"], Velocity::Sensor, 100.0),
+    ("lqr-difference", "LQR, differenced positions", &["lqr"], Velocity::Difference, 1.0),
+    ("lqr-filtered", "LQR, filtered derivative", &["lqr-filtered"], Velocity::Filtered, 1.0),
+    ("lqg", "LQG (Kalman filter)", &["lqg"], Velocity::Kalman, 1.0),
+];
+
 impl Study {
-    /// The contenders for a plant by the repository's naming: in
-    /// `controllers`, `<plant>-pdp-paper.toml`, `<plant>-pdp-optimized.toml`
-    /// (the designer's optimized design) and `<plant>-lqr.toml`, the last
-    /// once with a velocity sensor and once with differenced positions.
-    /// Files that do not exist are left out; there must be a PDP and an LQR.
+    /// The contenders for a plant by the repository's naming, in
+    /// `controllers`: `<plant>-pdp-paper.toml` (or `-paper`),
+    /// `-pdp-optimized` (or `-fastest`), `-pdp-noise`, `-lqr` (once with a
+    /// velocity sensor as noisy as the angles, once 100 times noisier, once
+    /// differenced), `-lqr-filtered`, `-lqg`. Files that do not exist are
+    /// left out; there must be a PDP and an LQR.
     pub fn default_contenders(plant: &Path, controllers: &Path) -> Result<Vec<Contender>, String> {
         let stem =
             plant.file_stem().and_then(|s| s.to_str()).ok_or_else(|| format!("{}: no file name", plant.display()))?;
         let file = |suffix: &str| controllers.join(format!("{stem}-{suffix}.toml"));
-        let candidates = [
-            ("pdp-paper", "PDP (paper's design)", "pdp-paper", Velocity::None),
-            ("pdp-optimized", "PDP (optimized design)", "pdp-optimized", Velocity::None),
-            ("lqr-sensor", "LQR, velocity sensor", "lqr", Velocity::Sensor),
-            ("lqr-difference", "LQR, differenced positions", "lqr", Velocity::Difference),
-        ];
-        let contenders: Vec<Contender> = candidates
+        let contenders: Vec<Contender> = CANDIDATES
             .iter()
-            .filter(|c| file(c.2).is_file())
-            .map(|&(id, label, suffix, velocity)| Contender {
-                id: id.into(),
-                label: label.into(),
-                file: file(suffix),
-                velocity,
+            .filter_map(|&(id, label, suffixes, velocity, ratio)| {
+                let path = suffixes.iter().map(|s| file(s)).find(|p| p.is_file())?;
+                Some(Contender {
+                    id: id.into(),
+                    label: label.into(),
+                    file: path,
+                    velocity,
+                    velocity_power_ratio: ratio,
+                })
             })
             .collect();
-        let has = |pdp: bool| contenders.iter().any(|c| (c.velocity == Velocity::None) == pdp);
+        let has = |pdp: bool| contenders.iter().any(|c| c.is_pdp() == pdp);
         if !has(true) || !has(false) {
             return Err(format!(
                 "{}: needs {} and {} (run scripts/demo.sh to design them)",
@@ -133,19 +293,66 @@ impl Study {
         Ok(contenders)
     }
 
-    /// Every run of the study, in the order they are run; summaries under `dir/runs`.
+    /// Every run of the study, in the order they are run; summaries under
+    /// `dir/runs`, timing traces under `dir/traces`.
     pub fn runs(&self, dir: &Path) -> Vec<PlannedRun> {
         let mut runs = Vec::new();
-        for &level in &self.levels {
-            for &seed in &self.seeds {
-                for (contender, c) in self.contenders.iter().enumerate() {
-                    let id = format!("{}_{level:e}_s{seed}", c.id);
-                    let summary = dir.join("runs").join(format!("{id}.json"));
-                    runs.push(PlannedRun { id, contender, level, seed, summary });
+        let wall_first = |e: &&Experiment| e.timing != Timing::Wall;
+        let mut order: Vec<(usize, &Experiment)> = self.experiments.iter().enumerate().collect();
+        order.sort_by_key(|(_, e)| wall_first(e));
+        for (experiment, e) in order {
+            for &level in &e.levels {
+                for &seed in &self.seeds {
+                    for (contender, c) in self.contenders.iter().enumerate() {
+                        let run_id = |timing: &str| format!("{timing}_{}_{level:e}_s{seed}", c.id);
+                        let id = run_id(&e.timing.id());
+                        let trace = |name: String| Some(dir.join("traces").join(format!("{name}.timing")));
+                        let (timing_out, replay) = match &e.timing {
+                            Timing::Wall => (trace(id.clone()), None),
+                            Timing::Ideal => (None, None),
+                            Timing::Replay => (None, trace(run_id("wall"))),
+                            t => (None, trace(format!("{}_s{seed}", t.id()))),
+                        };
+                        let summary = dir.join("runs").join(format!("{id}.json"));
+                        runs.push(PlannedRun { id, experiment, contender, level, seed, summary, timing_out, replay });
+                    }
                 }
             }
         }
         runs
+    }
+
+    /// The traces the synthesized timings replay: `(timing, seed, path)`.
+    pub fn synthesized(&self, dir: &Path) -> Vec<(Timing, u64, PathBuf)> {
+        let mut out: Vec<(Timing, u64, PathBuf)> = Vec::new();
+        for run in self.runs(dir) {
+            let timing = &self.experiments[run.experiment].timing;
+            if matches!(timing, Timing::Model { .. } | Timing::Misses { .. })
+                && let Some(path) = run.replay
+                && !out.iter().any(|(_, _, p)| *p == path)
+            {
+                out.push((timing.clone(), run.seed, path));
+            }
+        }
+        out
+    }
+
+    /// Why the plan cannot run, if it cannot: a replay without the wall run
+    /// it replays.
+    pub fn check(&self) -> Result<(), String> {
+        let walls: Vec<&Experiment> = self.experiments.iter().filter(|e| e.timing == Timing::Wall).collect();
+        for e in self.experiments.iter().filter(|e| e.timing == Timing::Replay) {
+            if let Some(l) = e.levels.iter().find(|l| !walls.iter().any(|w| w.levels.contains(l))) {
+                return Err(format!(
+                    "--timings replay at P = {l:e}: needs the wall runs at that level (add it to --levels)"
+                ));
+            }
+        }
+        let model = self.experiments.iter().any(|e| matches!(e.timing, Timing::Model { .. }));
+        if model && self.timing_model.is_none() && walls.is_empty() {
+            return Err("--timings model:...: needs wall runs to fit the timing model, or --timing-model FILE".into());
+        }
+        Ok(())
     }
 
     /// Reads `study.json`.
@@ -156,42 +363,4 @@ impl Study {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn study() -> Study {
-        let c = |id: &str, velocity| Contender { id: id.into(), label: id.into(), file: "x.toml".into(), velocity };
-        Study {
-            plant: "plants/dip-cart.toml".into(),
-            mode: "lockstep".into(),
-            rate_hz: 1000.0,
-            duration_s: 10.0,
-            window_start_s: 2.0,
-            initial: vec![0.0, 0.0],
-            velocity_power_ratio: 1.0,
-            levels: vec![1e-10, 1e-9],
-            seeds: vec![1, 2, 3],
-            contenders: vec![c("pdp", Velocity::None), c("lqr", Velocity::Sensor)],
-        }
-    }
-
-    #[test]
-    fn runs_pair_the_controllers_on_each_noise_sequence() {
-        let runs = study().runs(Path::new("out/x"));
-        assert_eq!(runs.len(), 12);
-        assert_eq!((runs[0].id.as_str(), runs[1].id.as_str()), ("pdp_1e-10_s1", "lqr_1e-10_s1"));
-        assert_eq!(runs[11].summary, Path::new("out/x/runs/lqr_1e-9_s3.json"));
-        let ids: std::collections::HashSet<_> = runs.iter().map(|r| &r.id).collect();
-        assert_eq!(ids.len(), runs.len(), "ids are unique");
-    }
-
-    #[test]
-    fn the_repository_has_the_pendulum_contenders() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let c = Study::default_contenders(&root.join("plants/dip-cart.toml"), &root.join("controllers")).unwrap();
-        let ids: Vec<&str> = c.iter().map(|c| c.id.as_str()).collect();
-        assert_eq!(ids, ["pdp-paper", "pdp-optimized", "lqr-sensor", "lqr-difference"]);
-        let missing = Study::default_contenders(&root.join("plants/nowhere.toml"), &root.join("controllers"));
-        assert!(missing.unwrap_err().contains("nowhere-pdp-paper.toml"));
-    }
-}
+mod tests;

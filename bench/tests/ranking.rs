@@ -2,24 +2,29 @@
 //! paired factor over the leader, separability, lost runs, and the level
 //! where the leader changes.
 
-use bench::analysis::{RunResult, UnitPrediction, analyse, ranking_changes};
-use bench::study::{Contender, Study, Velocity};
+use bench::analysis::{Predictions, RunResult, UnitPrediction, analyse, ranking_changes};
+use bench::study::{Contender, Experiment, Study, Timing, Velocity};
 use bench::summary::RunSummary;
 use plant_proc::stats::RunStats;
 
 fn study(levels: &[f64], seeds: u64) -> Study {
-    let c = |id: &str| Contender { id: id.into(), label: id.into(), file: "x.toml".into(), velocity: Velocity::None };
+    let c = |id: &str| Contender {
+        id: id.into(),
+        label: id.into(),
+        file: "x.toml".into(),
+        velocity: Velocity::None,
+        velocity_power_ratio: 1.0,
+    };
     Study {
         plant: "p.toml".into(),
-        mode: "lockstep".into(),
         rate_hz: 1000.0,
         duration_s: 10.0,
         window_start_s: 2.0,
         initial: vec![0.0],
-        velocity_power_ratio: 1.0,
-        levels: levels.to_vec(),
         seeds: (1..=seeds).collect(),
         contenders: vec![c("a"), c("b"), c("c")],
+        experiments: vec![Experiment { timing: Timing::Ideal, levels: levels.to_vec() }],
+        timing_model: None,
     }
 }
 
@@ -49,8 +54,11 @@ fn result(s: &Study, k: usize, level: f64, seed: u64, rms: f64) -> RunResult {
     RunResult { planned, summary }
 }
 
-fn unit() -> Vec<UnitPrediction> {
-    vec![UnitPrediction { position_rms: vec![1.0], input_rms: vec![1.0] }; 3]
+/// The same prediction for every contender, at unit power: 1; for the
+/// timing, none.
+fn unit() -> Predictions {
+    let one = UnitPrediction { position_rms: vec![1.0], input_rms: vec![1.0] };
+    vec![vec![(Some(one), None); 3]]
 }
 
 #[test]
@@ -95,8 +103,8 @@ fn a_controller_that_loses_runs_ranks_last_and_the_change_is_reported() {
     assert_eq!(a.rankings[1].order, vec![1, 2, 0]);
     let lost = a.cells.iter().find(|c| c.contender == 0 && c.level == 1e-6).unwrap();
     assert_eq!((lost.runs, lost.lost), (3, 1));
-    assert_eq!(ranking_changes(&a.rankings), vec![(1e-6, 0, 1)]);
+    assert_eq!(ranking_changes(&a.rankings), vec![(0, 1e-6, 0, 1)]);
     // The prediction scales as sqrt(P).
     let cell = a.cells.iter().find(|c| c.contender == 1 && c.level == 1e-6).unwrap();
-    assert!((cell.predicted_position_rms[0] - 1e-3).abs() < 1e-15);
+    assert!((cell.ideal.0[0] - 1e-3).abs() < 1e-15 && cell.predicted.is_none());
 }

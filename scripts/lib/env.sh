@@ -22,7 +22,11 @@ build_release() {
     cargo build --release --locked "$@"
 }
 
-# The stack's binaries (plant-proc, noise-proc, controller-proc, recorder, pdp-domain).
+# Every binary the scripts and the tests run (the stack's, pdp-design,
+# pdp-timing, noise-study, raw-chain, pdp-domain), in one build with one
+# feature set: tests/src/stack.rs builds exactly this, so a script after the
+# tests (or the tests after a script) compiles nothing.
+BUILD_BINS=(--bins -p plant-proc -p noise-proc -p controller-proc -p recorder -p bench -p designer -p wire --features wire/bus)
 build_stack() {
-    build_release -p plant-proc -p noise-proc -p controller-proc -p recorder -p wire --features wire/bus
+    build_release "${BUILD_BINS[@]}"
 }

@@ -22,8 +22,9 @@ pub fn bin_dir() -> &'static PathBuf {
         let status = Command::new(env!("CARGO"))
             .args(["build", "--quiet", "--locked", "--bins"])
             .args(release.then_some("--release"))
+            // scripts/lib/env.sh's BUILD_BINS: one feature set for both.
             .args(["-p", "plant-proc", "-p", "noise-proc", "-p", "controller-proc", "-p", "recorder", "-p", "bench"])
-            .args(["-p", "wire", "--features", "wire/bus"])
+            .args(["-p", "designer", "-p", "wire", "--features", "wire/bus"])
             .current_dir(root())
             .status()
             .expect("cargo build");

@@ -8,10 +8,21 @@ use std::process::Command;
 use stack_tests::reference::root;
 use stack_tests::stack::{assert_nothing_left, bin_dir};
 
-/// Runs `program` with `args` and checks the refusal: status 2, one line
-/// starting with the program's name, every fragment of `wants`, no panic.
+/// Runs `program` with `args` in a domain of this test's own and checks
+/// the refusal: status 2, one line starting with the program's name, every
+/// fragment of `wants`, no panic.
 fn refused(program: &str, args: &[String], wants: &[&str]) {
     let out = Command::new(bin_dir().join(program)).args(args).arg("--domain=t-bad-files").output().expect(program);
+    check_refusal(program, args, &out, wants);
+}
+
+/// [`refused`] for a program that joins no bus (no `--domain`).
+fn refused_plain(program: &str, args: &[String], wants: &[&str]) {
+    let out = Command::new(bin_dir().join(program)).args(args).output().expect(program);
+    check_refusal(program, args, &out, wants);
+}
+
+fn check_refusal(program: &str, args: &[String], out: &std::process::Output, wants: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{program} {args:?}: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
@@ -122,4 +133,81 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
     }
     assert_nothing_left("t-bad-files");
     let _ = (std::fs::remove_file(broken), std::fs::remove_file(nine));
+}
+
+/// Timing traces and timing models: a trace of another run (another rate,
+/// too few ticks), a truncated or corrupt one, and a model with a negative
+/// latency or a probability above 1, each refused by the program that
+/// reads it before anything joins the bus.
+#[test]
+fn timing_traces_and_models_of_another_run_or_broken_are_refused() {
+    let trace = |rate: u32, ticks: u64| {
+        let mut text = format!(
+            "# pdp-timing-trace 1\n# rate_hz {rate}\n# ticks {ticks}\n# mode wall\ntick,late_ns,state,arrivals\n"
+        );
+        let period = 1_000_000_000 / u64::from(rate);
+        for k in 0..ticks {
+            text += &format!("{k},1000,on-time,{k}@{}\n", period / 10);
+        }
+        text
+    };
+    let good = trace(1000, 1000);
+    let cases = [
+        (
+            "other-rate.timing",
+            trace(2000, 2000),
+            vec!["other-rate.timing", "recorded at 2000 Hz, but this run is at 1000 Hz"],
+        ),
+        ("short.timing", trace(1000, 500), vec!["short.timing", "holds 500 ticks, but this run has 1000"]),
+        ("truncated.timing", good[..good.len() - 300].to_owned(), vec!["truncated.timing", "truncated"]),
+        (
+            "corrupt.timing",
+            good.replace("500,1000,on-time,500@", "500,1000,on-time,900@"),
+            vec!["corrupt.timing", "line 506", "before its tick began"],
+        ),
+    ];
+    for (name, text, wants) in cases {
+        let path = file(name, &text);
+        let args =
+            ["--plant", &show(&root().join(DIP)), "--rate=1000", "--duration=1", "--initial=0,0", "--mode=replay"]
+                .map(String::from)
+                .into_iter()
+                .chain(["--replay".to_owned(), show(&path)])
+                .collect::<Vec<_>>();
+        refused("plant-proc", &args, &wants);
+        let _ = std::fs::remove_file(path);
+    }
+    let plant_args =
+        ["--plant", &show(&root().join(DIP)), "--rate=1000", "--duration=1", "--initial=0,0"].map(String::from);
+    let with =
+        |extra: &[&str]| plant_args.iter().cloned().chain(extra.iter().map(|s| (*s).to_owned())).collect::<Vec<_>>();
+    refused("plant-proc", &with(&["--mode=replay"]), &["--mode replay needs --replay FILE"]);
+    refused("plant-proc", &with(&["--mode=lockstep", "--replay=x.timing"]), &["--replay: only with --mode replay"]);
+    for (name, text, wants) in [
+        ("negative.toml", "[latency_us]\nconstant = -5.0\n", vec!["negative.toml: latency_us: constant -5"]),
+        (
+            "above-one.toml",
+            "[latency_us]\nconstant = 5.0\n[misses]\nprobability = 1.5\nlate_by_us = { constant = 1.0 }\n",
+            vec!["above-one.toml: misses.probability: 1.5: must be in [0, 1]"],
+        ),
+    ] {
+        let path = file(name, text);
+        let args =
+            ["synth", "--model", &show(&path), "--rate=1000", "--duration=1", "--out", "/dev/null"].map(String::from);
+        refused_plain("pdp-timing", &args, &wants);
+        let _ = std::fs::remove_file(path);
+    }
+    refused_plain(
+        "pdp-timing",
+        &["synth", "--miss-probability=2", "--rate=1000", "--duration=1", "--out=/dev/null"].map(String::from),
+        &["--miss-probability 2"],
+    );
+    let (a, b) = (file("a.timing", &trace(1000, 10)), file("b.timing", &trace(500, 10)));
+    refused_plain(
+        "pdp-timing",
+        &["fit".into(), show(&a), show(&b), "--out=/dev/null".into()],
+        &["different rates (1000 and 500 Hz)"],
+    );
+    let _ = (std::fs::remove_file(a), std::fs::remove_file(b));
+    assert_nothing_left("t-bad-files");
 }

@@ -7,7 +7,7 @@ mod tables;
 
 use std::path::{Path, PathBuf};
 
-use crate::analysis::{Analysis, RunResult, UnitPrediction};
+use crate::analysis::{Analysis, RunResult};
 use crate::study::Study;
 
 /// What the report is made from.
@@ -18,12 +18,19 @@ pub struct Inputs<'a> {
     pub results: &'a [RunResult],
     /// Runs planned in all.
     pub planned: usize,
-    /// Per contender, at unit noise power.
-    pub predictions: &'a [UnitPrediction],
-    /// Cells and rankings.
+    /// Cells (with their predictions) and rankings.
     pub analysis: &'a Analysis,
+    /// Where the timing model came from.
+    pub model_note: String,
     /// Recordings for Rerun, by what they show (paths relative to the report).
     pub recordings: &'a [(String, PathBuf)],
+}
+
+impl Inputs<'_> {
+    /// The runs of one experiment at one level.
+    pub fn runs_of(&self, experiment: usize, level: f64) -> Vec<&RunResult> {
+        self.results.iter().filter(|r| r.planned.experiment == experiment && r.planned.level == level).collect()
+    }
 }
 
 /// Writes every file of the report into `dir`; returns their paths.

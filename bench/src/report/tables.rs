@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::{Inputs, coordinate_names};
-use crate::analysis::{Cell, Ranking, UnitPrediction, ranking_changes};
+use crate::analysis::{Cell, Ranking, ranking_changes};
 use crate::study::Study;
 use plant_proc::stats::Percentiles;
 
@@ -13,7 +13,7 @@ struct Json<'a> {
     runs_planned: usize,
     runs_done: usize,
     coordinates: Vec<String>,
-    predictions_at_unit_power: &'a [UnitPrediction],
+    timing_model: &'a str,
     cells: &'a [Cell],
     rankings: &'a [Ranking],
     ranking_changes: Vec<Change>,
@@ -22,6 +22,7 @@ struct Json<'a> {
 
 #[derive(Serialize)]
 struct Change {
+    timing: String,
     level: f64,
     leader_below: String,
     leader_from_here: String,
@@ -30,6 +31,7 @@ struct Change {
 #[derive(Serialize)]
 struct Run<'a> {
     id: &'a str,
+    timing: String,
     contender: &'a str,
     level: f64,
     seed: u64,
@@ -52,12 +54,17 @@ pub(super) fn json(inputs: &Inputs) -> Result<String, String> {
         runs_planned: inputs.planned,
         runs_done: inputs.results.len(),
         coordinates: coordinate_names(inputs.results),
-        predictions_at_unit_power: inputs.predictions,
+        timing_model: &inputs.model_note,
         cells: &inputs.analysis.cells,
         rankings: &inputs.analysis.rankings,
         ranking_changes: ranking_changes(&inputs.analysis.rankings)
             .into_iter()
-            .map(|(level, a, b)| Change { level, leader_below: ids(a), leader_from_here: ids(b) })
+            .map(|(e, level, a, b)| Change {
+                timing: inputs.study.experiments[e].timing.id(),
+                level,
+                leader_below: ids(a),
+                leader_from_here: ids(b),
+            })
             .collect(),
         runs: inputs
             .results
@@ -66,6 +73,7 @@ pub(super) fn json(inputs: &Inputs) -> Result<String, String> {
                 let (o, t) = (&r.summary.outcome, &r.summary.timing);
                 Run {
                     id: &r.planned.id,
+                    timing: inputs.study.experiments[r.planned.experiment].timing.id(),
                     contender: &inputs.study.contenders[r.planned.contender].id,
                     level: r.planned.level,
                     seed: r.planned.seed,
@@ -90,7 +98,7 @@ pub(super) fn csv(inputs: &Inputs) -> String {
     let names = coordinate_names(inputs.results);
     let inputs_n = inputs.results.first().map_or(0, |r| r.summary.outcome.input_rms.len());
     let mut header: Vec<String> =
-        ["run", "controller", "velocity", "position_noise_power", "velocity_noise_power", "seed"]
+        ["run", "timing", "controller", "velocity", "position_noise_power", "velocity_noise_power", "seed"]
             .map(String::from)
             .to_vec();
     header.extend(["completed", "held"].map(String::from));
@@ -107,13 +115,18 @@ pub(super) fn csv(inputs: &Inputs) -> String {
     for r in inputs.results {
         let c = &inputs.study.contenders[r.planned.contender];
         let (o, t) = (&r.summary.outcome, &r.summary.timing);
-        let (pq, pu) = inputs.predictions[r.planned.contender].at(r.planned.level);
+        let cell = inputs.analysis.cell(r.planned.experiment, r.planned.level, r.planned.contender);
+        let (pq, pu) = cell.map_or_else(
+            || (vec![f64::NAN; names.len()], vec![f64::NAN; inputs_n]),
+            |c| c.predicted.clone().unwrap_or_else(|| c.ideal.clone()),
+        );
         let mut row = vec![
             r.planned.id.clone(),
+            inputs.study.experiments[r.planned.experiment].timing.id(),
             c.id.clone(),
             c.velocity.name().into(),
             format!("{:e}", r.planned.level),
-            format!("{:e}", r.planned.level * inputs.study.velocity_power_ratio),
+            format!("{:e}", r.planned.level * c.velocity_power_ratio),
             r.planned.seed.to_string(),
             r.summary.completed.to_string(),
             r.held().to_string(),

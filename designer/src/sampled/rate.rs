@@ -94,6 +94,24 @@ impl<'a> Search<'a> {
     }
 }
 
+/// Whether [`lowest_stable_rate`] from `rate_hz` fits its budget (checked
+/// before any loop is analysed).
+pub fn check_budget(plant: &LinearPlant, file: &ControllerFile, rate_hz: f64) -> Result<(), RateError> {
+    let (n, m) = (plant.dof(), plant.inputs());
+    let (rates, states) = match &file.pdp {
+        Some(pdp) => {
+            let top = (pdp.tau_s * rate_hz).round() as usize;
+            (top, 2 * n + top * m + m)
+        }
+        None => (200, 4 * n + m),
+    };
+    let work: f64 = match &file.pdp {
+        Some(_) => (1..=rates).map(|taps| ((2 * n + taps * m + m) as f64).powi(3)).sum(),
+        None => rates as f64 * (states as f64).powi(3),
+    };
+    if work > SEARCH_BUDGET { Err(RateError::TooLarge { rates, states }) } else { Ok(()) }
+}
+
 /// The lowest rate below `rate_hz` (whose loop must be stable) down to
 /// which every rate of the search is stable.
 pub fn lowest_stable_rate(
@@ -103,24 +121,15 @@ pub fn lowest_stable_rate(
     rate_hz: f64,
     latency_s: f64,
 ) -> Result<RateBound, RateError> {
-    let (n, m) = (plant.dof(), plant.inputs());
+    check_budget(plant, file, rate_hz)?;
     let mut search = Search::new(plant, file, velocity, latency_s)?;
     if let Some(pdp) = &file.pdp {
-        let top = (pdp.tau_s * rate_hz).round() as usize;
-        let work: f64 = (1..=top).map(|taps| ((2 * n + taps * m + m) as f64).powi(3)).sum();
-        if work > SEARCH_BUDGET {
-            return Err(RateError::TooLarge { rates: top, states: 2 * n + top * m + m });
-        }
-        let mut lowest = top;
+        let mut lowest = (pdp.tau_s * rate_hz).round() as usize;
         while lowest > 1 && search.stable((lowest - 1) as f64 / pdp.tau_s)? {
             lowest -= 1;
         }
         let unstable = (lowest > 1).then(|| (lowest - 1) as f64 / pdp.tau_s);
         return Ok(search.bound(lowest as f64 / pdp.tau_s, unstable));
-    }
-    let states = 2 * n + 2 * n + m;
-    if 200.0 * (states as f64).powi(3) > SEARCH_BUDGET {
-        return Err(RateError::TooLarge { rates: 200, states });
     }
     let (mut good, mut bad) = (rate_hz, None);
     for _ in 0..200 {

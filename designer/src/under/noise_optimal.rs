@@ -6,16 +6,16 @@
 //! shows the noise.
 //!
 //! The search (Nelder-Mead on `(vec(Kdp), ln tau)`, as [`super::optimize`])
-//! scores each point by the frequency integral with the hold as half a tick
-//! ([`crate::noise::covariance`], fast and O(h²) from exact); the delay is
-//! then rounded to whole ticks, Kdp searched again at that delay, and the
-//! result scored exactly on the sampled loop ([`crate::sampled`]). The RMS
-//! scales as `sqrt(P)`, so the design does not depend on the noise power.
+//! scores each point exactly on the sampled loop the stack runs
+//! ([`crate::sampled`], the delay rounded to whole ticks: a Stein equation,
+//! faster here than the frequency integral); then Kdp is searched again at
+//! the best delay. The RMS scales as `sqrt(P)`, so the design does not
+//! depend on the noise power.
 
 use models::LinearPlant;
 use nalgebra::DMatrix;
 
-use crate::noise::{Covariance, Feedback, SensorNoise, covariance};
+use crate::noise::{Covariance, SensorNoise};
 use crate::position_only::angle_mean_square;
 use crate::sampled::{DigitalController, SampledError, SampledLoop};
 use crate::spectrum::{SpectrumOptions, rightmost};
@@ -85,6 +85,11 @@ pub fn optimize_noise(
     if !(start_abscissa <= -margin) {
         return Err(NoiseOptimalError::StartTooSlow { abscissa: start_abscissa, bound: -margin });
     }
+    let taps = |tau: f64| (tau * rate_hz).round().max(1.0) as usize;
+    let sampled = |kdp: &DMatrix<f64>, taps: usize| {
+        let controller = DigitalController::pdp(&(kp + kdp), &-kdp, taps);
+        SampledLoop::new(plant, &controller, rate_hz, 0.0)?.covariance(noise)
+    };
     let mut evaluations = 0;
     let mut objective = |x: &[f64]| -> f64 {
         let kdp = DMatrix::from_row_slice(m, n, &x[..m * n]);
@@ -93,35 +98,33 @@ pub fn optimize_noise(
             return f64::INFINITY;
         }
         evaluations += 1;
+        let tau = taps(tau) as f64 * h;
         if !abscissa(&kdp, tau).is_some_and(|a| a <= -margin) {
             return f64::INFINITY;
         }
-        let feedback = Feedback::pdp(&(kp + &kdp), &-&kdp, tau);
-        covariance(plant, &feedback, noise, h / 2.0).map_or(f64::INFINITY, |c| angle_mean_square(&c))
+        sampled(&kdp, taps(tau)).map_or(f64::INFINITY, |c| angle_mean_square(&c))
     };
     let start: Vec<f64> =
         kdp0.row_iter().flat_map(|r| r.iter().copied().collect::<Vec<_>>()).chain([tau0.ln()]).collect();
     let mut best = (start.clone(), objective(&start));
-    for scale in [1.0, 0.7, 1.4] {
+    for scale in [1.0, 0.7] {
         let x0: Vec<f64> = start.iter().enumerate().map(|(i, v)| if i < m * n { v * scale } else { *v }).collect();
-        let candidate = nelder_mead(&mut objective, &x0, 150);
+        let candidate = nelder_mead(&mut objective, &x0, 100);
         if candidate.1 < best.1 {
             best = candidate;
         }
     }
-    // Whole ticks; then Kdp again at that delay (the start stays feasible
-    // only if the rounded delay keeps the margin, so start from the best).
-    let tau = ((best.0[m * n].exp() * rate_hz).round().max(1.0) / rate_hz).min(tau_max);
+    // Kdp again at the best delay (the delay moves in whole ticks, which
+    // leaves the simplex little to go on in that direction).
+    let tau = taps(best.0[m * n].exp()) as f64 * h;
     let mut at_tau = |k: &[f64]| {
         let mut full = k.to_vec();
         full.push(tau.ln());
         objective(&full)
     };
-    let (k, score) = nelder_mead(&mut at_tau, &best.0[..m * n], 150);
-    let kdp = DMatrix::from_row_slice(m, n, if score.is_finite() { &k } else { &best.0[..m * n] });
-    let taps = (tau * rate_hz).round().max(1.0) as usize;
-    let controller = DigitalController::pdp(&(kp + &kdp), &-&kdp, taps);
-    let covariance = SampledLoop::new(plant, &controller, rate_hz, 0.0)?.covariance(noise)?;
+    let (k, score) = nelder_mead(&mut at_tau, &best.0[..m * n], 100);
+    let kdp = DMatrix::from_row_slice(m, n, if score < best.1 { &k } else { &best.0[..m * n] });
+    let covariance = sampled(&kdp, taps(tau))?;
     let abscissa = abscissa(&kdp, tau).unwrap_or(f64::NAN);
     Ok(NoiseOptimized { kdp, tau, abscissa, covariance, evaluations })
 }

@@ -2,12 +2,14 @@
 
 use std::path::PathBuf;
 
-use bench::study::Study;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use bench::study::{Experiment, Study, Timing};
+use clap::{Args, Parser, Subcommand};
 use wire::cli::Failure;
 
-/// The noise-robustness study of PDP against LQR (paper Fig. 8) through the
-/// process stack: plan its runs, or report on them.
+/// The noise-robustness study of PDP against LQR and position-only
+/// estimators (paper Fig. 8) through the process stack, under timings from
+/// ideal to this machine's wall clock: plan its runs, make its timing
+/// traces, or report on them.
 #[derive(Debug, Parser)]
 #[command(name = "noise-study", version, about)]
 pub struct Cli {
@@ -18,8 +20,16 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Write DIR/study.json and print the runs, one tab-separated line each:
-    /// id, controller file, velocity, position power, velocity power, seed, summary file.
+    /// id, controller file, velocity, position power, velocity power, seed,
+    /// summary file, mode, timing trace to record (or -), trace to replay (or -).
     Plan(PlanArgs),
+    /// After the wall runs: fit the timing model to their traces (unless the
+    /// study names one) and synthesize the traces the other runs replay.
+    Timing {
+        /// The study's directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write the report (report.md, results.json, results.csv, figures) from DIR's runs.
     Report {
         /// The study's directory.
@@ -28,24 +38,17 @@ pub enum Command {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Mode {
-    /// On the wall clock (realistic timing).
-    Wall,
-    /// Deterministic lockstep.
-    Lockstep,
-}
-
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// Plant file.
     #[arg(long, default_value = "plants/dip-cart.toml")]
     pub plant: PathBuf,
-    /// Where the plant's controller files are (<plant>-pdp-paper.toml, -pdp-optimized, -lqr).
+    /// Where the plant's controller files are (see `bench::study::Study::default_contenders`).
     #[arg(long, default_value = "controllers")]
     pub controllers: PathBuf,
-    #[arg(long, value_enum, default_value_t = Mode::Wall)]
-    pub mode: Mode,
+    /// Only these contenders (ids, comma-separated; default: every one found).
+    #[arg(long, value_delimiter = ',')]
+    pub contenders: Vec<String>,
     /// Tick rate, Hz.
     #[arg(long, default_value_t = 1000.0)]
     pub rate: f64,
@@ -55,15 +58,22 @@ pub struct PlanArgs {
     /// Start of the steady-state window, s (default: a fifth of the run, 1 to 5 s).
     #[arg(long)]
     pub window_start: Option<f64>,
-    /// Position noise powers, comma-separated.
+    /// Position noise powers of the wall and ideal runs, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1e-12,1e-11,1e-10,1e-9,1e-8,1e-7,1e-6,1e-5")]
     pub levels: Vec<f64>,
+    /// The timings: wall, ideal, replay, model:SCALE[:no-jitter|:no-misses|:no-stalls|:no-lost], misses:P;
+    /// each optionally @LEVEL (wall and ideal default to --levels, the others to --timing-level).
+    #[arg(long, value_delimiter = ',', default_value = "wall,ideal")]
+    pub timings: Vec<String>,
+    /// The noise power of the timings other than wall and ideal (default: the middle of --levels).
+    #[arg(long)]
+    pub timing_level: Option<f64>,
+    /// The timing model of the model timings (default: fitted to this study's wall traces).
+    #[arg(long)]
+    pub timing_model: Option<PathBuf>,
     /// Seeds 1..=N.
     #[arg(long, default_value_t = 5)]
     pub seeds: u64,
-    /// Velocity noise power as a multiple of the position noise power.
-    #[arg(long, default_value_t = 1.0)]
-    pub velocity_power_ratio: f64,
     /// The study's directory.
     #[arg(long)]
     pub out: PathBuf,
@@ -84,9 +94,6 @@ impl PlanArgs {
         if let Some(l) = self.levels.iter().find(|l| !(l.is_finite() && **l > 0.0)) {
             return Err(Failure::input(format!("--levels {l:e}: every noise power must be a positive number")));
         }
-        if !(self.velocity_power_ratio.is_finite() && self.velocity_power_ratio >= 0.0) {
-            return Err(Failure::input(format!("--velocity-power-ratio {}: must be >= 0", self.velocity_power_ratio)));
-        }
         if self.seeds == 0 {
             return Err(Failure::input("--seeds 0: needs at least one seed"));
         }
@@ -94,28 +101,68 @@ impl PlanArgs {
         if !(window >= 0.0 && window < self.duration) {
             return Err(Failure::input(format!("--window-start {window}: must be in [0, {}) s", self.duration)));
         }
+        if let Some(m) = &self.timing_model {
+            wire::timing_model::TimingModel::load(m)?;
+        }
         let file = wire::PlantFile::load(&self.plant)?;
         let dof = models::Plant::try_from_file(&file)
             .map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?
             .dof();
-        let contenders = Study::default_contenders(&self.plant, &self.controllers).map_err(Failure::input)?;
+        let mut contenders = Study::default_contenders(&self.plant, &self.controllers).map_err(Failure::input)?;
+        if !self.contenders.is_empty() {
+            if let Some(unknown) = self.contenders.iter().find(|id| !contenders.iter().any(|c| &c.id == *id)) {
+                let known: Vec<&str> = contenders.iter().map(|c| c.id.as_str()).collect();
+                return Err(Failure::input(format!("--contenders {unknown}: not among {}", known.join(", "))));
+            }
+            contenders.retain(|c| self.contenders.contains(&c.id));
+        }
         let mut levels = self.levels.clone();
         levels.sort_by(f64::total_cmp);
         levels.dedup();
-        Ok(Study {
+        let timing_level = match self.timing_level {
+            Some(l) => positive("--timing-level", l)?,
+            None => levels[levels.len() / 2],
+        };
+        let mut experiments: Vec<Experiment> = Vec::new();
+        for spec in &self.timings {
+            let (timing, at) = match spec.split_once('@') {
+                Some((t, l)) => {
+                    let l: f64 = l
+                        .parse()
+                        .ok()
+                        .filter(|l: &f64| l.is_finite() && *l > 0.0)
+                        .ok_or_else(|| Failure::input(format!("--timings {spec}: @{l} is not a noise power")))?;
+                    (t, Some(l))
+                }
+                None => (spec.as_str(), None),
+            };
+            let timing = Timing::parse(timing).map_err(|e| Failure::input(format!("--timings {e}")))?;
+            let levels = match (at, &timing) {
+                (Some(l), _) => vec![l],
+                (None, Timing::Wall | Timing::Ideal) => levels.clone(),
+                (None, _) => vec![timing_level],
+            };
+            match experiments.iter_mut().find(|e| e.timing == timing) {
+                Some(e) => {
+                    e.levels.extend(levels);
+                    e.levels.sort_by(f64::total_cmp);
+                    e.levels.dedup();
+                }
+                None => experiments.push(Experiment { timing, levels }),
+            }
+        }
+        let study = Study {
             plant: self.plant.clone(),
-            mode: match self.mode {
-                Mode::Wall => "wall".into(),
-                Mode::Lockstep => "lockstep".into(),
-            },
             rate_hz: self.rate,
             duration_s: self.duration,
             window_start_s: window,
             initial: vec![0.0; dof],
-            velocity_power_ratio: self.velocity_power_ratio,
-            levels,
             seeds: (1..=self.seeds).collect(),
             contenders,
-        })
+            experiments,
+            timing_model: self.timing_model.clone(),
+        };
+        study.check().map_err(Failure::input)?;
+        Ok(study)
     }
 }

@@ -5,7 +5,7 @@
 
 use designer::closed_loop::{DelayedSecondOrder, gain_matrix as matrix};
 use designer::sampled::SampledLoop;
-use designer::sampled::rate::{RateError, first_stable_rate, lowest_stable_rate};
+use designer::sampled::rate::{RateError, check_budget, first_stable_rate, lowest_stable_rate};
 use designer::spectrum::{SpectrumOptions, rightmost};
 use models::LinearPlant;
 use serde::Serialize;
@@ -51,6 +51,9 @@ pub fn run(args: &SampledArgs, format: Format) -> Result<(), CliError> {
         let file = ControllerFile::load(path)?;
         file.check_fits(path, n, m)?;
         let fail = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+        if args.min_rate {
+            check_budget(&loaded.linear, &file, args.rate).map_err(|e| fail(&format!("--min-rate: {e}")))?;
+        }
         let controller = digital(&file, path, args.rate, args.velocity)?;
         let sampled = SampledLoop::new(&loaded.linear, &controller, args.rate, args.latency).map_err(|e| fail(&e))?;
         let stability = sampled.stability().map_err(|e| CliError::failed(format!("{}: {e}", path.display())))?;

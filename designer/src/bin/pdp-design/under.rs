@@ -195,6 +195,12 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
 
 /// The noise-optimal design (`--optimize noise`) from the design `d`.
 fn noise_design(args: &UnderArgs, loaded: &LoadedPlant, d: &UnderActuatedDesign) -> Result<NoiseOptimized, CliError> {
+    if !(d.abscissa <= -args.decay_margin) {
+        return Err(CliError::input(format!(
+            "--decay-margin {}: the design's abscissa {:.4} 1/s does not meet it: lower --decay-margin",
+            args.decay_margin, d.abscissa
+        )));
+    }
     eprintln!("pdp-design: optimizing Kdp and tau together for the least predicted angle RMS (some seconds)");
     let noise = noise_of(args);
     optimize_noise(

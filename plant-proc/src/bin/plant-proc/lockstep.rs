@@ -1,7 +1,9 @@
 //! Lockstep and replay: no clock. For each tick k the plant publishes the
-//! measurement (unless the schedule says the sample was lost), sleeps until
-//! the commands the schedule takes in at tick k have arrived, admits each
-//! at its scheduled instant and closes the tick by the tick policy. Plain
+//! measurement (unless the schedule says the sample was lost) and sleeps
+//! until its command is back (so at most one sample is ever in flight, and
+//! no relay input overflows however the schedule bunches the ticks); then
+//! it admits the commands the schedule takes in at tick k, each at its
+//! scheduled instant, and closes the tick by the tick policy. Plain
 //! lockstep follows the ideal schedule (command k at the start of tick k);
 //! replay a timing trace. Deterministic, and equal to the in-process loop,
 //! even across a restart of noise-proc.
@@ -16,8 +18,8 @@ use wire::cli::Failure;
 
 use crate::ports::{Announcer, Ports};
 
-/// Commands received before their tick, by `seq % INBOX`: a command may
-/// arrive this many ticks before the schedule takes it in.
+/// Commands received before their tick, by `seq % INBOX`: the schedule
+/// may take a command in up to this many ticks after its own.
 const INBOX: usize = 4096;
 
 /// Runs `ticks` ticks of `schedule`; `silence` is how long a command may
@@ -41,9 +43,16 @@ pub fn run(
         }
         if schedule.delivered(k) {
             published = ports.publish_measurement(run).map_err(Failure::failed)?;
+            await_command(ports, run, &mut inbox, k, silence)?;
         }
         for a in schedule.arrivals(k) {
-            let (command, received) = await_command(ports, run, &mut inbox, a.seq, k, silence)?;
+            let slot = &mut inbox[a.seq as usize % INBOX];
+            let (command, received) = slot.take().filter(|(c, _)| c.seq == a.seq).ok_or_else(|| {
+                Failure::failed(format!(
+                    "tick {k}: the command for tick {} is not in (the schedule is not causal)",
+                    a.seq
+                ))
+            })?;
             let latency = if scheduled_latency {
                 a.at_ns.saturating_sub(a.seq * period)
             } else {
@@ -57,16 +66,15 @@ pub fn run(
     Ok(())
 }
 
-/// Sleeps on the command topic until the command for tick `seq` is in the
-/// inbox (the plant is closing tick `k`); returns it and when it came.
+/// Sleeps on the command topic until the command for tick `k`, just
+/// published, is in the inbox.
 fn await_command(
     ports: &Ports,
     run: &Run,
     inbox: &mut [Option<(Command, u64)>],
-    seq: u64,
     k: u64,
     silence: Duration,
-) -> Result<(Command, u64), Failure> {
+) -> Result<(), Failure> {
     let since = Instant::now();
     loop {
         let now = os::monotonic_ns();
@@ -79,16 +87,15 @@ fn await_command(
                 }
             })
             .map_err(Failure::failed)?;
-        if let Some((c, at)) = inbox[seq as usize % INBOX].filter(|(c, _)| c.seq == seq) {
-            inbox[seq as usize % INBOX] = None;
-            return Ok((c, at));
+        if inbox[k as usize % INBOX].is_some_and(|(c, _)| c.seq == k) {
+            return Ok(());
         }
         if os::termination_requested() {
             return Err(Failure::failed(format!("terminated by a signal at tick {k}")));
         }
         if since.elapsed() > silence {
             return Err(Failure::failed(format!(
-                "no command for tick {seq} within {:.1} s (is controller-proc running?)",
+                "no command for tick {k} within {:.1} s (is controller-proc running?)",
                 silence.as_secs_f64()
             )));
         }
@@ -96,7 +103,7 @@ fn await_command(
         // offer it again after each silent wait. noise-proc forwards it (the
         // same sample again: the noise is a function of the tick), and the
         // controller and the recorder drop a tick they have seen.
-        if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? && seq == k {
+        if !ports.commands.wait(Duration::from_millis(100)).map_err(Failure::failed)? {
             ports.publish_measurement(run).map_err(Failure::failed)?;
         }
     }
