@@ -87,6 +87,13 @@ step "the sampled loops the stack runs at 1 kHz: spectral radius, decay rate, th
 "$PDP" sampled --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
     --controller controllers/dip-cart-lqr.toml --rate 1000 --min-rate
 
+step "decay against noise: the noise-optimal PDP, LQR on a filtered derivative and LQG as their knobs move (ideal timing, then this machine's)"
+"$PDP" pareto --plant plants/dip-cart.toml --margins 0.5,1.5,2.4 --controller controllers/dip-cart-pdp-paper.toml \
+    --controller controllers/dip-cart-pdp-optimized.toml --controller controllers/dip-cart-lqr.toml --out out/pareto.svg
+"$PDP" pareto --plant plants/dip-cart.toml --margins 0.5,1.5,2.4 --controller controllers/dip-cart-pdp-paper.toml \
+    --controller controllers/dip-cart-pdp-optimized.toml --controller controllers/dip-cart-lqr.toml \
+    --timing-model timing/this-machine.toml --out out/pareto-this-machine.svg
+
 step "predicted angle RMS at P = 1e-10: ideal timing, then this machine's (jitter and misses)"
 for timing in "" "--timing-model timing/this-machine.toml"; do
     # shellcheck disable=SC2086 # $timing is two words or none

@@ -25,6 +25,7 @@ pub mod modal;
 pub mod mode;
 pub mod noise;
 pub mod pade;
+pub mod pareto;
 pub mod plot;
 pub mod position_only;
 pub mod sampled;

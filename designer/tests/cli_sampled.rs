@@ -360,3 +360,34 @@ fn bad_timings_rates_and_knobs_are_refused() {
     let out = run(&["sampled", "--plant", &dip, "--controller", &pdp, "--rate", "0"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn pareto_draws_the_families_and_the_files() {
+    let dir = std::env::temp_dir().join(format!("pdp-design-pareto-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch");
+    let svg = dir.join("pareto.svg");
+    let v = json(&[
+        "pareto",
+        "--plant",
+        &plant("dip-cart.toml"),
+        "--margins",
+        "1",
+        "--controller",
+        &controller("dip-cart-pdp-paper.toml"),
+        "--out",
+        &svg.display().to_string(),
+        "--format",
+        "json",
+    ]);
+    let names: Vec<&str> = v.as_array().expect("families").iter().filter_map(|f| f["name"].as_str()).collect();
+    assert_eq!(
+        names,
+        ["PDP, noise-optimal", "LQR, filtered derivative", "LQG", "dip-cart-pdp-paper", "LQR, differenced"]
+    );
+    let pdp = &v[0]["points"][0];
+    assert!((num(&pdp["decay_rate"]) - 1.0).abs() < 0.05, "the margin binds: {pdp}");
+    let paper = &v[3]["points"][0];
+    assert!((num(&paper["decay_rate"]) - 2.4992).abs() < 1e-3, "{paper}");
+    assert!(std::fs::read_to_string(&svg).expect("svg").contains("<svg") && dir.join("pareto.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-pub use crate::loop_args::{EstimatorArgs, NoiseArgs, SampledArgs};
+pub use crate::loop_args::{EstimatorArgs, NoiseArgs, ParetoArgs, SampledArgs};
 
 /// Design and exact analysis of position and delayed position (PDP) feedback
 /// for `M q'' + C q' + K q = B u` (Liu & Hu 2008), and the LQR baseline.
@@ -58,6 +58,9 @@ pub enum Command {
     /// The exact sampled loop the stack runs: spectral radius, decay rate,
     /// the lowest stable rate.
     Sampled(SampledArgs),
+    /// Decay rate against predicted angle RMS for the noise-optimal PDP and
+    /// the position-only LQR families.
+    Pareto(ParetoArgs),
 }
 
 /// Step 1's weights: Q = q I (or diag of 2n values), R = r I (or diag).

@@ -160,3 +160,28 @@ pub enum Knob {
 fn knob(s: &str) -> Result<Knob, String> {
     if s == "auto" { Ok(Knob::Auto) } else { positive(s).map(Knob::Value) }
 }
+
+#[derive(Debug, Args)]
+pub struct ParetoArgs {
+    /// Plant file (plants/*.toml).
+    #[arg(long)]
+    pub plant: PathBuf,
+    /// Controller files to mark (PDP, LQR, LQR with an estimator).
+    #[arg(long)]
+    pub controller: Vec<PathBuf>,
+    /// Tick rate, Hz.
+    #[arg(long, value_parser = positive, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Position noise power, rad^2 s (the RMS scales as its square root).
+    #[arg(long, value_parser = positive, default_value_t = 1e-10)]
+    pub position_noise_power: f64,
+    /// The noise-optimal PDP's decay margins, 1/s (an under-actuated plant
+    /// with a published Kdp and delay only).
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1,1.5,2,2.4")]
+    pub margins: Vec<f64>,
+    #[command(flatten)]
+    pub timing: TimingArgs,
+    /// The picture (.svg); the points as JSON beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+}

@@ -16,6 +16,7 @@ mod lqr;
 mod mode;
 mod noise;
 mod output;
+mod pareto;
 mod region;
 mod roots;
 mod sampled;
@@ -60,5 +61,6 @@ fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Lqr(a) => lqr::run(a, cli.format),
         Command::Noise(a) => noise::run(a, cli.format),
         Command::Sampled(a) => sampled::run(a, cli.format),
+        Command::Pareto(a) => pareto::run(a, cli.format),
     }
 }
