@@ -50,47 +50,48 @@ pub fn run(args: &ParetoArgs, format: Format) -> Result<(), CliError> {
             points: kalman_family(&loaded.linear, &k, &at, &log_grid(1e-8, 1e6, 15)),
         },
     ];
-    if let Some(published) = loaded.file.published.as_ref().filter(|_| m < n) {
-        if let (Some(kdp), tau) = (&published.kdp, published.tau) {
-            let d = design_under(
-                &loaded.linear,
-                &DMatrix::identity(2 * n, 2 * n),
-                &DMatrix::identity(m, m),
-                kdp,
-                TauChoice::Given(tau),
-                1.0,
-                &SpectrumOptions::default(),
-            )
-            .map_err(|e| CliError::input(format!("{}: the published design: {e}", args.plant.display())))?;
-            eprintln!("pdp-design: the noise-optimal PDP at {} decay margins (some seconds each)", args.margins.len());
-            let points = args
-                .margins
-                .iter()
-                .filter(|&&margin| d.abscissa <= -margin)
-                .filter_map(|&margin| {
-                    let o = optimize_noise(
-                        &loaded.linear,
-                        &d.step1.kp,
-                        &d.sensitivity,
-                        &d.kdp,
-                        d.tau,
-                        1.0,
-                        args.rate,
-                        &at.noise,
-                        margin,
-                    )
-                    .ok()?;
-                    let taps = (o.tau * args.rate).round() as usize;
-                    point(
-                        &loaded.linear,
-                        &designer::sampled::DigitalController::pdp(&(&d.step1.kp + &o.kdp), &-&o.kdp, taps),
-                        &at,
-                        margin,
-                    )
-                })
-                .collect();
-            families.insert(0, Family { name: "PDP, noise-optimal".into(), knob: "decay margin, 1/s", points });
-        }
+    if let Some(published) = loaded.file.published.as_ref().filter(|_| m < n)
+        && let Some(kdp) = &published.kdp
+    {
+        let tau = published.tau;
+        let d = design_under(
+            &loaded.linear,
+            &DMatrix::identity(2 * n, 2 * n),
+            &DMatrix::identity(m, m),
+            kdp,
+            TauChoice::Given(tau),
+            1.0,
+            &SpectrumOptions::default(),
+        )
+        .map_err(|e| CliError::input(format!("{}: the published design: {e}", args.plant.display())))?;
+        eprintln!("pdp-design: the noise-optimal PDP at {} decay margins (some seconds each)", args.margins.len());
+        let points = args
+            .margins
+            .iter()
+            .filter(|&&margin| d.abscissa <= -margin)
+            .filter_map(|&margin| {
+                let o = optimize_noise(
+                    &loaded.linear,
+                    &d.step1.kp,
+                    &d.sensitivity,
+                    &d.kdp,
+                    d.tau,
+                    1.0,
+                    args.rate,
+                    &at.noise,
+                    margin,
+                )
+                .ok()?;
+                let taps = (o.tau * args.rate).round() as usize;
+                point(
+                    &loaded.linear,
+                    &designer::sampled::DigitalController::pdp(&(&d.step1.kp + &o.kdp), &-&o.kdp, taps),
+                    &at,
+                    margin,
+                )
+            })
+            .collect();
+        families.insert(0, Family { name: "PDP, noise-optimal".into(), knob: "decay margin, 1/s", points });
     }
     for path in &args.controller {
         let file = ControllerFile::load(path)?;
