@@ -12,6 +12,100 @@
 use nalgebra::DMatrix;
 
 use super::dde::{C64, Dde};
+use super::{RETRIES, SpectrumError};
+
+/// The collocation size N that resolves every root in the disc `|s| <= radius`.
+///
+/// A root s has the eigenfunction `e^{s theta} v` on `[-tau, 0]`, which is
+/// `e^{z x}` on the Chebyshev interval `x in [-1, 1]` with `z = s tau / 2`.
+/// Its interpolation error on N + 1 Chebyshev nodes is about
+/// `(e |z| / (2 (N + 1)))^(N + 1)` (the Bernstein-ellipse bound with the
+/// best ellipse, by Stirling), so N is the smallest size (at least
+/// `min_nodes`) that makes this `<= 1e-10` for `|z| = radius tau / 2`: the
+/// eigenvalues inside the disc are then accurate far beyond what Newton's
+/// method needs to converge to the right root (the role of the a-priori
+/// heuristic of Wu and Michiels, 2012). `usize::MAX` when the disc is not
+/// finite.
+pub fn nodes_for(radius: f64, tau: f64, min_nodes: usize) -> usize {
+    let z = 0.5 * radius * tau;
+    if !z.is_finite() {
+        return usize::MAX;
+    }
+    let log_error = |n: f64| n * (std::f64::consts::E * z / (2.0 * n)).ln();
+    let target = 1e-10_f64.ln();
+    // The bound decreases in n beyond n0 = e z / 2 (where it is 1): double
+    // the excess until it is small enough, then bisect.
+    let n0 = (std::f64::consts::E * z / 2.0).max(1.0);
+    if n0 > 1e12 {
+        return usize::MAX;
+    }
+    let mut excess = 1.0;
+    while log_error(n0 + excess) > target {
+        excess *= 2.0;
+    }
+    let (mut lo, mut hi) = (0.0, excess);
+    while hi - lo > 0.5 {
+        let mid = 0.5 * (lo + hi);
+        if log_error(n0 + mid) > target { lo = mid } else { hi = mid }
+    }
+    let n = (n0 + hi).ceil();
+    (n as usize).saturating_sub(1).max(min_nodes)
+}
+
+/// The eigenvalue solves of one engine call: the first `failures` report
+/// non-convergence (injected, for tests of the retry policy).
+#[derive(Debug)]
+pub(crate) struct Solves {
+    failures: usize,
+}
+
+impl Solves {
+    pub fn new(failures: usize) -> Self {
+        Self { failures }
+    }
+
+    /// Whether this solve is to fail (and counts it).
+    pub fn injected_failure(&mut self) -> bool {
+        let fail = self.failures > 0;
+        self.failures = self.failures.saturating_sub(1);
+        fail
+    }
+}
+
+/// Which dense solver order [`dense_eigenvalues`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Order {
+    /// faer first at every size (the engine).
+    FaerFirst,
+    /// As [`approximate_roots`] (the baseline engine).
+    Baseline,
+}
+
+/// Eigenvalues of the collocation matrix with N intervals, retried with one
+/// more node (up to [`RETRIES`] times) when the QR iteration does not
+/// converge, which happens for isolated sizes (and an ODE's matrix is tried
+/// again as it is). Returns them with the size that converged.
+pub(crate) fn dense_eigenvalues(
+    dde: &Dde,
+    n: usize,
+    order: Order,
+    solves: &mut Solves,
+) -> Result<(Vec<C64>, usize), SpectrumError> {
+    let retries = if dde.tau_max() == 0.0 { 0 } else { RETRIES };
+    for size in n..=n + retries {
+        if solves.injected_failure() {
+            continue;
+        }
+        let values = match order {
+            Order::FaerFirst => eigenvalues(dde, size),
+            Order::Baseline => approximate_roots(dde, size),
+        };
+        if let Some(values) = values {
+            return Ok((values, size));
+        }
+    }
+    Err(SpectrumError::NoConvergence(dde.dim() * (n + 1)))
+}
 
 /// Chebyshev extremal nodes on `[-1, 1]`, `x_j = cos(j pi / N)`.
 pub(crate) fn nodes(n: usize) -> Vec<f64> {
@@ -39,7 +133,7 @@ pub(crate) fn differentiation(x: &[f64]) -> DMatrix<f64> {
 
 /// Barycentric Lagrange weights of the Chebyshev extremal nodes at the point
 /// `t` in `[-1, 1]`: `p(t) = sum_j w_j p(x_j)` for every polynomial of degree `N`.
-fn interpolation_row(x: &[f64], t: f64) -> Vec<f64> {
+pub(crate) fn interpolation_row(x: &[f64], t: f64) -> Vec<f64> {
     let n = x.len() - 1;
     if let Some(j) = x.iter().position(|&xj| (xj - t).abs() < 1e-15) {
         let mut row = vec![0.0; n + 1];
@@ -78,19 +172,32 @@ pub fn generator_matrix(dde: &Dde, n: usize) -> DMatrix<f64> {
 }
 
 /// Eigenvalues of the collocation matrix with `N` intervals (for an ODE, of
-/// `A0 + sum_k A_k`). `None` if the QR iteration does not converge.
+/// `A0 + sum_k A_k`), as the baseline engine computes them: nalgebra's
+/// Schur form first below size 200, faer's above. `None` if the QR
+/// iteration does not converge.
 pub fn approximate_roots(dde: &Dde, n: usize) -> Option<Vec<C64>> {
-    let a = if dde.tau_max() == 0.0 {
-        dde.delayed.iter().fold(dde.a0.clone(), |acc, (_, a)| acc + a)
-    } else {
-        generator_matrix(dde, n)
-    };
-    // faer's blocked algorithm wins on large matrices, nalgebra's plain QR
-    // on small ones (where faer's set-up dominates).
+    let a = matrix(dde, n);
     if a.nrows() >= 200 {
         faer_eigenvalues(&a).or_else(|| schur_eigenvalues(&a))
     } else {
         schur_eigenvalues(&a).or_else(|| faer_eigenvalues(&a))
+    }
+}
+
+/// The same with faer first at every size: nalgebra's QR iteration stalls
+/// on some small collocation matrices (the paper's pendulum at N = 13
+/// spends 40 ms before giving up), and faer's blocked algorithm wins on
+/// large ones.
+fn eigenvalues(dde: &Dde, n: usize) -> Option<Vec<C64>> {
+    let a = matrix(dde, n);
+    faer_eigenvalues(&a).or_else(|| schur_eigenvalues(&a))
+}
+
+fn matrix(dde: &Dde, n: usize) -> DMatrix<f64> {
+    if dde.tau_max() == 0.0 {
+        dde.delayed.iter().fold(dde.a0.clone(), |acc, (_, a)| acc + a)
+    } else {
+        generator_matrix(dde, n)
     }
 }
 

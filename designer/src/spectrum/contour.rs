@@ -4,8 +4,39 @@
 
 use nalgebra::DMatrix;
 
+use super::characteristic::CharacteristicMatrix;
 use super::dde::{C64, Dde};
-use super::refine::{log_derivative, newton};
+use super::refine;
+
+/// What the contour integrals need of a characteristic matrix: its
+/// logarithmic derivative `tr(Delta^-1 Delta')`, and Newton's method.
+pub(crate) trait Analytic {
+    /// `d/ds log det Delta(s)`, or `None` where `Delta(s)` is singular.
+    fn log_derivative(&self, s: C64) -> Option<C64>;
+    /// The last iterate of Newton's method from `s`.
+    fn newton(&self, s: C64) -> C64;
+}
+
+/// The first-order matrix `s I - A0 - sum_k A_k e^{-s tau_k}` (the baseline engine).
+impl Analytic for Dde {
+    fn log_derivative(&self, s: C64) -> Option<C64> {
+        refine::log_derivative(self, s)
+    }
+
+    fn newton(&self, s: C64) -> C64 {
+        refine::newton(self, s).0
+    }
+}
+
+impl Analytic for CharacteristicMatrix {
+    fn log_derivative(&self, s: C64) -> Option<C64> {
+        CharacteristicMatrix::log_derivative(self, s)
+    }
+
+    fn newton(&self, s: C64) -> C64 {
+        CharacteristicMatrix::newton(self, s, None).s
+    }
+}
 
 /// Most roots in one circle that are recovered one by one; a larger cluster
 /// is reported at its mean.
@@ -52,14 +83,14 @@ impl Moments {
 /// within `rho r`, the error of the k-th sum is about `R^(k - points) +
 /// rho^(points + k)`). `None` if `Delta` is singular at a node or the count
 /// is not near an integer (a root close to the circle).
-pub(crate) fn moments(dde: &Dde, center: C64, radius: f64, points: usize) -> Option<Moments> {
+pub(crate) fn moments(dde: &impl Analytic, center: C64, radius: f64, points: usize) -> Option<Moments> {
     let points = points + points % 2;
     let zero = [C64::new(0.0, 0.0); MAX_SPLIT + 1];
     let (mut sums, mut halves) = (zero, [zero, zero]);
     for j in 0..points {
         let z = C64::from_polar(1.0, 2.0 * std::f64::consts::PI * j as f64 / points as f64);
         // ds = i r z dphi, so the integral is the mean of r z Delta'/Delta.
-        let mut g = log_derivative(dde, center + z * radius)? * z * radius / points as f64;
+        let mut g = dde.log_derivative(center + z * radius)? * z * radius / points as f64;
         for k in 0..=MAX_SPLIT {
             sums[k] += g;
             halves[j % 2][k] += 2.0 * g;
@@ -119,11 +150,11 @@ pub(crate) fn roots_from_sums(sums: &[C64], m: usize) -> Option<Vec<C64>> {
 /// the whole circle is a multiple root, reported at the mean (exact where
 /// Newton stalls at `eps^(1/m)`); a smaller cluster is counted again in a
 /// circle of its own.
-pub(crate) fn resolve(dde: &Dde, moments: &Moments, depth: usize) -> Vec<(C64, usize)> {
+pub(crate) fn resolve(dde: &impl Analytic, moments: &Moments, depth: usize) -> Vec<(C64, usize)> {
     let m = moments.count();
     let (c, r, mean) = (moments.center, moments.radius, moments.mean());
     if m <= 1 {
-        return if m == 1 { vec![(newton(dde, mean).0, 1)] } else { Vec::new() };
+        return if m == 1 { vec![(dde.newton(mean), 1)] } else { Vec::new() };
     }
     let Some(zeta) = roots_from_sums(&moments.sums, m) else { return vec![(mean, m)] };
     // How far the roots of the half rules lie from those of the full rule.
@@ -145,7 +176,7 @@ pub(crate) fn resolve(dde: &Dde, moments: &Moments, depth: usize) -> Vec<(C64, u
         let gap = others().map(|z| (z - inside).norm()).fold(f64::INFINITY, f64::min) * r;
         if cluster.len() == 1 {
             // Newton from the recovered root, unless it leaves for a neighbour.
-            let (start, (s, _)) = (at(inside), newton(dde, at(inside)));
+            let (start, s) = (at(inside), dde.newton(at(inside)));
             out.push((if (s - start).norm() < 0.25 * gap { s } else { start }, 1));
             continue;
         }
@@ -164,7 +195,7 @@ pub(crate) fn resolve(dde: &Dde, moments: &Moments, depth: usize) -> Vec<(C64, u
 /// circle inside the rounding noise of a nearly multiple root, where Newton
 /// can stop at several points), on wider ones, as long as they stay clear of
 /// the roots already `listed` (the caller drops those found again).
-pub(crate) fn count_around(dde: &Dde, center: C64, r: f64, listed: &[C64]) -> Option<Moments> {
+pub(crate) fn count_around(dde: &impl Analytic, center: C64, r: f64, listed: &[C64]) -> Option<Moments> {
     let mut radius = r;
     let mut best: Option<Moments> = None;
     loop {
@@ -185,7 +216,7 @@ pub(crate) fn count_around(dde: &Dde, center: C64, r: f64, listed: &[C64]) -> Op
 
 /// The moments on the circle with the usual node count, or on half of it
 /// with more nodes when a root lies close to the first.
-pub(crate) fn moments_of(dde: &Dde, center: C64, radius: f64) -> Option<Moments> {
+pub(crate) fn moments_of(dde: &impl Analytic, center: C64, radius: f64) -> Option<Moments> {
     moments(dde, center, radius, POINTS).or_else(|| moments(dde, center, 0.5 * radius, 2 * POINTS))
 }
 
