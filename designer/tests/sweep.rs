@@ -5,8 +5,8 @@
 use std::time::Instant;
 
 use designer::closed_loop::DelayedSecondOrder;
-use designer::spectrum::{C64, SpectrumError, rightmost};
-use designer::sweep::{Sweep, SweepError, SweepOptions, best_tau, tau_sweep};
+use designer::spectrum::{C64, rightmost};
+use designer::sweep::{Certification, Sweep, SweepError, SweepOptions, best_tau, tau_sweep};
 use nalgebra::DMatrix;
 
 #[path = "common/paper_dip.rs"]
@@ -29,21 +29,10 @@ fn switching_mode() -> DelayedSecondOrder {
     }
 }
 
-/// The direct computation: `rightmost()` at this delay, retried with one
-/// more collocation node when its QR iteration fails to converge (the engine
-/// does so for isolated collocation sizes), exactly as the sweep's checks do.
+/// The direct computation: `rightmost()` at this delay.
 fn direct_abscissa(system: &DelayedSecondOrder, tau: f64, options: &SweepOptions) -> f64 {
-    let dde = DelayedSecondOrder { tau, ..system.clone() }.to_dde().expect("dde");
-    let mut spectrum = options.spectrum;
-    loop {
-        match rightmost(&dde, options.window, &spectrum) {
-            Err(SpectrumError::NoConvergence(n)) if spectrum.min_nodes < options.spectrum.min_nodes + 4 => {
-                println!("  rightmost() at tau = {tau}: no QR convergence with {n} nodes, retrying");
-                spectrum.min_nodes += 1;
-            }
-            result => return result.expect("spectrum").abscissa(),
-        }
-    }
+    let at = DelayedSecondOrder { tau, ..system.clone() };
+    rightmost(&at, options.window, &options.spectrum).expect("spectrum").abscissa()
 }
 
 fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -163,7 +152,8 @@ fn bad_inputs_are_typed_errors() {
     assert_eq!(tau_sweep(&dip(), &[], &options), Err(SweepError::BadGrid));
     assert_eq!(tau_sweep(&dip(), &[0.1, 0.1], &options), Err(SweepError::BadGrid));
     assert_eq!(tau_sweep(&dip(), &[-0.1, 0.1], &options), Err(SweepError::BadGrid));
-    assert_eq!(tau_sweep(&dip(), &[0.1], &SweepOptions { check_every: 0, ..options }), Err(SweepError::BadOptions));
+    let never = SweepOptions { certification: Certification::Periodic(0), ..options };
+    assert_eq!(tau_sweep(&dip(), &[0.1], &never), Err(SweepError::BadOptions));
     assert_eq!(tau_sweep(&dip(), &[0.1], &SweepOptions { window: f64::NAN, ..options }), Err(SweepError::BadOptions));
     assert_eq!(best_tau(&dip(), 0.2, 0.1, &options), Err(SweepError::BadInterval { lo: 0.2, hi: 0.1 }));
     let singular = DelayedSecondOrder { mass: DMatrix::zeros(2, 2), ..dip() };
@@ -204,7 +194,7 @@ fn the_minimum_is_a_collision_of_two_real_roots() {
     let options = SweepOptions::default();
     let (tau_best, alpha_best) = best_tau(&system, 0.1, 0.2, &options).expect("best tau");
     let taus = grid(tau_best - 2e-7, tau_best + 2e-7, 41);
-    let sweep = tau_sweep(&system, &taus, &SweepOptions { check_every: 1, ..options }).expect("sweep");
+    let sweep = tau_sweep(&system, &taus, &options).expect("sweep");
     let (mut engine_gap, mut worst) = (0.0_f64, 0.0_f64);
     for p in &sweep.points {
         let independent = newton_max_near_collision(&system, p.tau);
@@ -229,17 +219,50 @@ fn the_minimum_is_a_collision_of_two_real_roots() {
 #[test]
 fn missed_roots_are_corrected_and_backfilled() {
     // A window too narrow to see the root pair that overtakes the rightmost
-    // one near tau = 4.2, and almost no periodic checks: the check that
-    // finds it counts a correction and continues it back over the points
-    // continuation had made, so every point is still exact.
+    // one near tau = 4.2. Counted at every point, the pair is seen as soon
+    // as it enters the window (a correction), so every point is exact; with
+    // almost no periodic checks, the check that finds it counts a
+    // correction and continues it back over the points continuation had
+    // made, so every point is still exact.
     let mode = switching_mode();
-    let options = SweepOptions { window: 0.02, check_every: 1000, ..SweepOptions::default() };
-    let sweep = tau_sweep(&mode, &grid(3.0, 4.5, 151), &options).expect("sweep");
-    println!("{} checks, {} corrections", sweep.global_checks, sweep.corrections);
-    assert!(sweep.corrections >= 1);
-    let direct = SweepOptions { window: 0.25, ..options };
+    let direct = SweepOptions { window: 0.25, ..SweepOptions::default() };
+    for certification in [Certification::Count, Certification::Periodic(1000)] {
+        let options = SweepOptions { window: 0.02, certification, ..SweepOptions::default() };
+        let sweep = tau_sweep(&mode, &grid(3.0, 4.5, 151), &options).expect("sweep");
+        println!("{certification:?}: {} checks, {} corrections", sweep.global_checks, sweep.corrections);
+        assert!(sweep.corrections >= 1);
+        let worst = sweep
+            .points
+            .iter()
+            .map(|p| (p.abscissa - direct_abscissa(&mode, p.tau, &direct)).abs())
+            .fold(0.0, f64::max);
+        println!("largest disagreement with rightmost(): {worst:.2e}");
+        assert!(worst <= 1e-8);
+    }
+}
+
+#[test]
+fn counted_and_periodic_sweeps_agree_on_fig6() {
+    // The certified sweep and the sweep before issue 15 (periodic checks by
+    // the baseline engine), point by point.
+    let taus = grid(0.0, 0.3, 301);
+    let count = tau_sweep(&dip(), &taus, &SweepOptions::default()).expect("sweep");
+    let old = SweepOptions {
+        certification: Certification::Periodic(10),
+        spectrum: designer::spectrum::SpectrumOptions {
+            engine: designer::spectrum::Engine::Baseline,
+            ..Default::default()
+        },
+        ..SweepOptions::default()
+    };
+    let periodic = tau_sweep(&dip(), &taus, &old).expect("sweep");
+    println!(
+        "counted: {} checks, {} corrections; periodic: {} checks, {} corrections",
+        count.global_checks, count.corrections, periodic.global_checks, periodic.corrections
+    );
     let worst =
-        sweep.points.iter().map(|p| (p.abscissa - direct_abscissa(&mode, p.tau, &direct)).abs()).fold(0.0, f64::max);
-    println!("largest disagreement with rightmost(): {worst:.2e}");
-    assert!(worst <= 1e-8);
+        count.points.iter().zip(&periodic.points).map(|(a, b)| (a.abscissa - b.abscissa).abs()).fold(0.0, f64::max);
+    println!("largest difference {worst:.2e}");
+    assert!(worst <= 1e-10);
+    assert!(count.global_checks < periodic.global_checks);
 }

@@ -138,6 +138,27 @@ impl CharacteristicMatrix {
         self.delayed.iter().map(|(t, _)| *t)
     }
 
+    /// The same coefficients with other delays (as many as before), or
+    /// `None`: `Delta(s)` of the same system at another delay, without
+    /// computing the norms again.
+    pub fn with_delays(&self, delays: &[f64]) -> Option<Self> {
+        (delays.len() == self.delayed.len()).then(|| {
+            let mut out = self.clone();
+            for ((tau, _), t) in out.delayed.iter_mut().zip(delays) {
+                *tau = *t;
+            }
+            out
+        })
+    }
+
+    /// `det Delta(s) / |det Delta(s)|`, or `None` where `Delta(s)` is
+    /// singular to working precision (the phase never overflows, where the
+    /// determinant of a large matrix can).
+    pub fn determinant_phase(&self, s: C64) -> Option<C64> {
+        let (delta, _) = self.at(s);
+        Lu::new(delta).determinant_phase()
+    }
+
     /// `Delta(s)` and `Delta'(s) = 2 s M2 + M1 - sum_k tau_k e^{-s tau_k} B_k`.
     pub fn at(&self, s: C64) -> (DMatrix<C64>, DMatrix<C64>) {
         let n = self.dim();
@@ -301,6 +322,36 @@ impl Lu {
         }
     }
 
+    /// `det A / |det A|` from the pivots and the permutation's sign.
+    fn determinant_phase(&self) -> Option<C64> {
+        let unit = |v: C64| (v.norm() > 0.0 && v.re.is_finite() && v.im.is_finite()).then(|| v.unscale(v.norm()));
+        match self {
+            Self::Small(lu) => {
+                let u = lu.u();
+                let sign: f64 = lu.p().determinant();
+                (0..u.nrows()).try_fold(C64::new(sign, 0.0), |acc, i| Some(acc * unit(u[(i, i)])?))
+            }
+            Self::Large(lu) => {
+                let (u, (forward, _)) = (lu.U(), lu.P().arrays());
+                // The sign of the permutation from its cycles.
+                let mut seen = vec![false; forward.len()];
+                let mut sign = 1.0;
+                for start in 0..forward.len() {
+                    let (mut i, mut length) = (start, 0);
+                    while !seen[i] {
+                        seen[i] = true;
+                        i = forward[i];
+                        length += 1;
+                    }
+                    if length > 0 && length % 2 == 0 {
+                        sign = -sign;
+                    }
+                }
+                (0..u.nrows()).try_fold(C64::new(sign, 0.0), |acc, i| Some(acc * unit(u[(i, i)])?))
+            }
+        }
+    }
+
     /// `A^-1 rhs`, or `None` where A is singular to working precision.
     fn solve(&self, rhs: &DMatrix<C64>) -> Option<DMatrix<C64>> {
         match self {
@@ -315,12 +366,10 @@ impl Lu {
     }
 }
 
-/// Whether the last steps shrank by a roughly constant factor (linear
-/// convergence, `(m - 1) / m` for a root of multiplicity m) rather than
-/// quadratically. The final step is left out: it is rounding noise.
+/// Whether the steps shrank linearly, by a roughly constant factor
+/// (`(m - 1) / m` for a root of multiplicity m), at least five times,
+/// rather than quadratically. Capped steps far from a root (ratio 1) and the noise of
+/// the last steps near a multiple root do not hide it.
 fn linear_rate(steps: &[f64]) -> bool {
-    let useful: Vec<f64> = steps.iter().copied().take(steps.len().saturating_sub(1)).collect();
-    let [.., a, b, c] = useful.as_slice() else { return false };
-    let (r1, r2) = (b / a, c / b);
-    r1 > 0.2 && r2 > 0.2 && r1 < 1.0 && r2 < 1.0
+    steps.windows(2).filter(|w| (0.3..=0.9).contains(&(w[1] / w[0]))).count() >= 5
 }

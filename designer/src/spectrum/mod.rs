@@ -44,6 +44,7 @@
 //! SVD residuals), for comparison in the benchmarks and as an independent
 //! method in the tests.
 
+mod argument;
 mod baseline;
 mod characteristic;
 pub mod collocation;
@@ -54,6 +55,7 @@ mod equation;
 mod krylov;
 mod refine;
 
+pub use argument::count_right_of;
 pub use characteristic::{CharacteristicMatrix, NewtonRoot};
 pub use dde::{C64, Dde};
 pub use equation::DelayEquation;
