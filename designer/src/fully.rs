@@ -160,8 +160,7 @@ pub fn design_fully(
     };
     let (kp, kdp) = (physical(&kp)?, physical(&kdp)?);
     let loop_ = DelayedSecondOrder::pdp(plant, &-&kp, &-&kdp, tau);
-    let dde = loop_.to_dde().map_err(|_| ModalError::MassNotPositiveDefinite)?;
-    let abscissa = rightmost(&dde, 0.0, options)?.abscissa();
+    let abscissa = rightmost(&loop_, 0.0, options)?.abscissa();
     Ok(FullyActuatedDesign { modal, modes, kp, kdp, tau, abscissa })
 }
 

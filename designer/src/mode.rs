@@ -75,12 +75,12 @@ impl ModalEquation {
     /// Every characteristic root with non-negative real part (exact count,
     /// independent of Lemma 1).
     pub fn unstable_roots(&self, options: &SpectrumOptions) -> Result<Spectrum, SpectrumError> {
-        roots_right_of(&self.to_dde(), 0.0, options)
+        roots_right_of(&self.to_second_order(), 0.0, options)
     }
 
     /// The rightmost roots, within `window` of the spectral abscissa.
     pub fn rightmost(&self, window: f64, options: &SpectrumOptions) -> Result<Spectrum, SpectrumError> {
-        rightmost(&self.to_dde(), window, options)
+        rightmost(&self.to_second_order(), window, options)
     }
 }
 

@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 
 use super::{CriticalError, Crossing, check_first_order, check_second_order, check_tau_max};
 use crate::closed_loop::DelayedSecondOrder;
-use crate::spectrum::{Dde, SpectrumOptions, roots_right_of};
+use crate::spectrum::{Dde, DelayEquation, SpectrumOptions, roots_right_of};
 
 /// The intervals of `tau` in `(0, tau_max]` on which every characteristic
 /// root of the system has `Re s < 0`.
@@ -30,8 +30,7 @@ pub fn stable_intervals(
     let mut at = system.clone();
     stable_pieces(crossings, tau_max, |tau| {
         at.tau = tau;
-        let dde = at.to_dde().map_err(|_| CriticalError::SingularMass)?;
-        all_stable(&dde, tau, options)
+        all_stable(&at, tau, options)
     })
 }
 
@@ -51,8 +50,8 @@ pub fn stable_intervals_first_order(
 }
 
 /// Whether the engine finds no root with `Re s >= 0`.
-fn all_stable(dde: &Dde, tau: f64, options: &SpectrumOptions) -> Result<bool, CriticalError> {
-    let spectrum = roots_right_of(dde, 0.0, options).map_err(|source| CriticalError::Spectrum { tau, source })?;
+fn all_stable(equation: &impl DelayEquation, tau: f64, options: &SpectrumOptions) -> Result<bool, CriticalError> {
+    let spectrum = roots_right_of(equation, 0.0, options).map_err(|source| CriticalError::Spectrum { tau, source })?;
     if !spectrum.resolved {
         return Err(CriticalError::Unresolved { tau });
     }

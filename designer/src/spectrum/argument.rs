@@ -60,7 +60,7 @@ fn winding(delta: &CharacteristicMatrix, path: &dyn Fn(f64) -> C64) -> Option<f6
 }
 
 /// Largest turn of the argument over half a step, rad.
-const TURN: f64 = 0.4;
+const TURN: f64 = 0.7;
 
 #[cfg(test)]
 mod tests {

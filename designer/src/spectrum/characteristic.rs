@@ -155,32 +155,52 @@ impl CharacteristicMatrix {
     /// singular to working precision (the phase never overflows, where the
     /// determinant of a large matrix can).
     pub fn determinant_phase(&self, s: C64) -> Option<C64> {
-        let (delta, _) = self.at(s);
-        Lu::new(delta).determinant_phase()
+        Lu::new(self.matrix(s)).determinant_phase()
+    }
+
+    /// One step of inverse iteration at `s`, `Delta(s)^-1 b` normalized: the
+    /// null vector of the root nearest `s`, as far as that root is nearer
+    /// than the others. Without it the bordering vector is arbitrary, and
+    /// `det B(s)` has zeros (poles of the bordered function) between the
+    /// roots that can throw Newton's first steps to a neighbouring root.
+    fn inverse_iteration(&self, s: C64) -> DVector<C64> {
+        let b = DMatrix::from_column_slice(self.dim(), 1, self.border.as_slice());
+        match Lu::new(self.matrix(s)).solve(&b) {
+            Some(x) if x.norm() > 0.0 => x.column(0).unscale(x.norm()),
+            _ => self.border.clone(),
+        }
+    }
+
+    /// `Delta(s)` alone.
+    fn matrix(&self, s: C64) -> DMatrix<C64> {
+        let e: Vec<C64> = self.delayed.iter().map(|(tau, _)| (-s * *tau).exp()).collect();
+        let s2 = s * s;
+        DMatrix::from_fn(self.dim(), self.dim(), |i, j| {
+            let mut v = C64::from(self.m0[(i, j)]) + s * self.m1[(i, j)];
+            if let Some(m2) = &self.m2 {
+                v += s2 * m2[(i, j)];
+            }
+            for ((_, b), e) in self.delayed.iter().zip(&e) {
+                v += e * b[(i, j)];
+            }
+            v
+        })
     }
 
     /// `Delta(s)` and `Delta'(s) = 2 s M2 + M1 - sum_k tau_k e^{-s tau_k} B_k`.
     pub fn at(&self, s: C64) -> (DMatrix<C64>, DMatrix<C64>) {
-        let n = self.dim();
-        let mut delta = self.m0.map(C64::from) + self.m1.map(|v| s * v);
-        let mut slope = self.m1.map(C64::from);
-        if let Some(m2) = &self.m2 {
-            delta += m2.map(|v| s * s * v);
-            slope += m2.map(|v| 2.0 * s * v);
-        }
-        for (tau, b) in &self.delayed {
-            let e = (-s * *tau).exp();
-            for j in 0..n {
-                for i in 0..n {
-                    let v = b[(i, j)];
-                    if v != 0.0 {
-                        delta[(i, j)] += e * v;
-                        slope[(i, j)] -= e * (v * *tau);
-                    }
-                }
+        let e: Vec<C64> = self.delayed.iter().map(|(tau, _)| -(-s * *tau).exp() * *tau).collect();
+        let slope = DMatrix::from_fn(self.dim(), self.dim(), |i, j| {
+            let mut v = C64::from(self.m1[(i, j)]);
+            if let Some(m2) = &self.m2 {
+                v += 2.0 * s * m2[(i, j)];
             }
-        }
-        (delta, slope)
+            for ((_, b), e) in self.delayed.iter().zip(&e) {
+                v += e * b[(i, j)];
+            }
+            v
+        });
+        (self.matrix(s), slope)
     }
 
     /// A radius that holds every root with real part `>= r`: with
@@ -252,7 +272,8 @@ impl CharacteristicMatrix {
     /// derivative from the same factorization; `s <- s - f / f'`, and
     /// `c <- x / |x|` (the right null vector as it converges). One LU of
     /// size n + 1 and two solves per step, against the n right-hand sides
-    /// of `tr(Delta^-1 Delta')`. `c0` is a first guess of the null vector.
+    /// of `tr(Delta^-1 Delta')`. `c0` is a first guess of the null vector
+    /// (without one, a step of inverse iteration at `s0` makes it).
     ///
     /// Steps are capped at `0.5 (1 + |s|)` (an iterate far outside the basin
     /// cannot jump to an unrelated root). Converges quadratically to simple
@@ -260,8 +281,10 @@ impl CharacteristicMatrix {
     pub fn newton(&self, s0: C64, c0: Option<&DVector<C64>>) -> NewtonRoot {
         let n = self.dim();
         let mut s = s0;
-        let mut c =
-            c0.filter(|c| c.len() == n && c.norm() > 0.0).map_or_else(|| self.border.clone(), |c| c.unscale(c.norm()));
+        let mut c = match c0.filter(|c| c.len() == n && c.norm() > 0.0) {
+            Some(c) => c.unscale(c.norm()),
+            None => self.inverse_iteration(s0),
+        };
         let mut steps: Vec<f64> = Vec::new();
         for _ in 0..60 {
             let (delta, slope) = self.at(s);

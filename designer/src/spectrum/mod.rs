@@ -128,7 +128,7 @@ pub enum Engine {
 
 /// Collocation matrices from this size on are left to the Krylov solver by
 /// [`Engine::Auto`].
-pub const KRYLOV_FROM: usize = 300;
+pub const KRYLOV_FROM: usize = 200;
 
 /// Limits of the engine.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,7 @@
 //! The delay that minimizes the spectral abscissa (the paper's choice
 //! tau = 0.14 s in §4.2, Fig. 6).
 
-use super::track::{Track, Tracker, abscissa};
+use super::track::{DUPLICATE, MERGING, Track, Tracker, abscissa};
 use super::{SweepError, SweepOptions};
 use crate::closed_loop::DelayedSecondOrder;
 
@@ -81,10 +81,18 @@ fn followed(tracker: &mut Tracker, roots: &[Track], tau: f64, t: f64, exact: boo
     if exact || t == tau {
         return if exact { Ok(abscissa(&tracker.global(t)?)) } else { Ok(abscissa(roots)) };
     }
-    let continued = tracker.continue_roots(roots, t, t - tau);
+    let continued = tracker.advance(roots, tau, t, DUPLICATE);
+    // Roots that turned from complex to real (or back), or crowd together,
+    // may have left one behind: the count decides.
     let changed = |c: &[Track]| c.iter().zip(roots).any(|(a, b)| a.is_real() != b.is_real());
+    let crowded = |c: &[Track]| {
+        c.iter().enumerate().any(|(i, a)| {
+            let near = |b: &Track| (a.s - b.s).norm().min((a.s.conj() - b.s).norm()) < MERGING * (1.0 + a.s.norm());
+            (!a.is_real() && 2.0 * a.s.im < MERGING * (1.0 + a.s.norm())) || c[i + 1..].iter().any(near)
+        })
+    };
     match continued {
-        Some(c) if !changed(&c) => Ok(abscissa(&c)),
+        Some(c) if !changed(&c) && !crowded(&c) => Ok(abscissa(&c)),
         Some(c) if tracker.certifies(&c, t) => Ok(abscissa(&c)),
         _ => Ok(abscissa(&tracker.global(t)?)),
     }

@@ -52,6 +52,15 @@ fn point(tau: f64, roots: &[Track]) -> SweepPoint {
     SweepPoint { tau, abscissa: s.re, rightmost: s }
 }
 
+/// Why continuation stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Failure {
+    /// Newton failed, or went far from its prediction.
+    Step,
+    /// Two roots are merging.
+    Merging,
+}
+
 /// What a certificate says of a continued set.
 enum Verdict {
     /// The count agrees; the roots right of the line it used.
@@ -100,7 +109,13 @@ impl<'a> Tracker<'a> {
         let mut tracked: Vec<Track> = Vec::new();
         let mut last_check = 0;
         for (i, &tau) in taus.iter().enumerate() {
-            let continued = if i == 0 { None } else { me.continue_roots(&tracked, tau, tau - taus[i - 1]) };
+            // Counted, roots merging show as a disagreement of the count; the
+            // periodic sweep has no count and watches for them.
+            let merging = match options.certification {
+                Certification::Count => DUPLICATE,
+                Certification::Periodic(_) => MERGING,
+            };
+            let continued = if i == 0 { None } else { me.advance(&tracked, taus[i - 1], tau, merging) };
             tracked = match options.certification {
                 Certification::Count => me.certified(continued, tau)?,
                 Certification::Periodic(every) => {
@@ -254,12 +269,39 @@ impl<'a> Tracker<'a> {
         (weight == m).then_some(out)
     }
 
-    /// Every tracked root carried over a delay step `h`, or `None` when the
-    /// set looks unreliable (a Newton failure, a correction larger than a
-    /// third of the distance to the nearest other root or conjugate, or two
-    /// roots merging: closer than `1e-3 (1 + |s|)` or than three steps of
-    /// their motion, a complex root and its conjugate included).
-    pub fn continue_roots(&self, tracked: &[Track], tau: f64, h: f64) -> Option<Vec<Track>> {
+    /// The tracked roots at `from` carried to `to`, in halved steps where a
+    /// whole one fails (down to a sixteenth): roots that move fast or crowd
+    /// together are followed before the engine is called. Roots merging
+    /// end it at once (smaller steps do not part them).
+    pub fn advance(&self, tracked: &[Track], from: f64, to: f64, merging: f64) -> Option<Vec<Track>> {
+        self.halving(tracked, from, to, merging, 0).ok()
+    }
+
+    fn halving(
+        &self,
+        tracked: &[Track],
+        from: f64,
+        to: f64,
+        merging: f64,
+        depth: usize,
+    ) -> Result<Vec<Track>, Failure> {
+        match self.continue_roots(tracked, to, to - from, merging) {
+            Err(Failure::Step) if depth < 4 => {
+                let mid = 0.5 * (from + to);
+                let half = self.halving(tracked, from, mid, merging, depth + 1)?;
+                self.halving(&half, mid, to, merging, depth + 1)
+            }
+            result => result,
+        }
+    }
+
+    /// Every tracked root carried over a delay step `h`, or why the set
+    /// looks unreliable: a Newton failure or a correction larger than a
+    /// third of the distance to the nearest other root or conjugate
+    /// ([`Failure::Step`]), or two roots merging: closer than `merging (1 +
+    /// |s|)` or than three steps of their motion, a complex root and its
+    /// conjugate included ([`Failure::Merging`]).
+    fn continue_roots(&self, tracked: &[Track], tau: f64, h: f64, merging: f64) -> Result<Vec<Track>, Failure> {
         let delta = self.at(tau);
         let mut out = Vec::with_capacity(tracked.len());
         for (i, t) in tracked.iter().enumerate() {
@@ -272,22 +314,19 @@ impl<'a> Tracker<'a> {
                 .map(|(_, u)| (u.s - t.s).norm().min((u.s.conj() - t.s).norm()))
                 .fold(own, f64::min);
             let r = delta.newton(predicted, t.v.as_ref());
-            if !r.converged {
-                return None;
-            }
             let s = fold(r.s);
-            if (s - predicted).norm() > (nearest / 3.0).min(0.5 * (1.0 + t.s.norm())) {
-                return None;
+            if !r.converged || (s - predicted).norm() > (nearest / 3.0).min(0.5 * (1.0 + t.s.norm())) {
+                return Err(Failure::Step);
             }
             out.push(Track { s, velocity: Some((s - t.s) / h), offset: C64::new(0.0, 0.0), v: Some(r.v) });
         }
         let motion = |a: &Track| 3.0 * h * a.velocity.unwrap_or_default().norm();
-        let close = |a: &Track, d: f64, extra: f64| d < (motion(a) + extra).max(1e-3 * (1.0 + a.s.norm()));
+        let close = |a: &Track, d: f64, extra: f64| d < (motion(a) + extra).max(merging * (1.0 + a.s.norm()));
         let merging = out.iter().enumerate().any(|(i, a)| {
             (!is_real(a.s) && close(a, 2.0 * a.s.im, motion(a)))
                 || out[i + 1..].iter().any(|b| close(a, (a.s - b.s).norm().min((a.s.conj() - b.s).norm()), motion(b)))
         });
-        (!merging).then_some(out)
+        if merging { Err(Failure::Merging) } else { Ok(out) }
     }
 
     /// Continues the root `s` (exact at the delay after `points`) backwards
@@ -312,6 +351,12 @@ impl<'a> Tracker<'a> {
         raised
     }
 }
+
+/// Tracks closer than this (relative) are merging roots ([`Certification::Periodic`]).
+pub(super) const MERGING: f64 = 1e-3;
+
+/// Tracks closer than this (relative) found one root twice.
+pub(super) const DUPLICATE: f64 = 1e-9;
 
 /// The check's roots, each with the velocity and vector of the continued
 /// root it coincides with (if any), so that prediction goes on across checks.

@@ -46,12 +46,34 @@ pub struct UnderActuatedDesign {
     pub tau: f64,
     /// The spectral abscissa at that delay.
     pub abscissa: f64,
+    /// False when the spectrum at that delay is beyond what the engine
+    /// resolves (a delay far beyond the plant's time scale puts more roots
+    /// right of the imaginary axis's neighbourhood than its collocation
+    /// limit holds): the abscissa is then no verdict.
+    pub resolved: bool,
+    /// With [`TauChoice::Best`], the best delay of the first stable
+    /// interval and its abscissa (`tau` and `abscissa` until a caller moves
+    /// the design to another delay with [`UnderActuatedDesign::at_delay`]).
+    pub best: Option<(f64, f64)>,
 }
 
 impl UnderActuatedDesign {
     /// The stable interval that holds `tau`, if any.
     pub fn interval_of_tau(&self) -> Option<(f64, f64)> {
         self.stable_intervals.iter().copied().find(|(lo, hi)| *lo < self.tau && self.tau <= *hi)
+    }
+
+    /// The same design at another delay (a best delay rounded to the tick
+    /// grid, say): steps 1 and 2, the critical delays and the stable
+    /// intervals do not depend on it; only the abscissa is computed again.
+    pub fn at_delay(
+        &self,
+        plant: &LinearPlant,
+        tau: f64,
+        options: &SpectrumOptions,
+    ) -> Result<Self, UnderActuatedError> {
+        let spectrum = rightmost(&closed_loop(plant, &self.step1.kp, &self.kdp, tau), 0.0, options)?;
+        Ok(Self { tau, abscissa: spectrum.abscissa(), resolved: spectrum.resolved, ..self.clone() })
     }
 }
 
@@ -108,15 +130,17 @@ pub fn design_under(
     let system = closed_loop(plant, &step1.kp, &kdp, 0.0);
     let critical = critical_delays(&system, tau_max)?;
     let intervals = stable_intervals(&system, &critical, tau_max, options)?;
-    let tau = match tau {
-        TauChoice::Given(t) => t,
+    let (tau, abscissa, resolved, best) = match tau {
+        TauChoice::Given(t) => {
+            let spectrum = rightmost(&closed_loop(plant, &step1.kp, &kdp, t), 0.0, options)?;
+            (t, spectrum.abscissa(), spectrum.resolved, None)
+        }
         TauChoice::Best => {
             let &(lo, hi) = intervals.first().ok_or(UnderActuatedError::NoStableDelay { tau_max })?;
-            best_tau(&system, lo, hi, &SweepOptions { spectrum: *options, ..SweepOptions::default() })?.0
+            let best = best_tau(&system, lo, hi, &SweepOptions { spectrum: *options, ..SweepOptions::default() })?;
+            (best.0, best.1, true, Some(best))
         }
     };
-    let dde = closed_loop(plant, &step1.kp, &kdp, tau).to_dde().map_err(|_| Step1Error::Singular)?;
-    let abscissa = rightmost(&dde, 0.0, options)?.abscissa();
     Ok(UnderActuatedDesign {
         step1,
         sensitivity,
@@ -126,5 +150,7 @@ pub fn design_under(
         stable_intervals: intervals,
         tau,
         abscissa,
+        resolved,
+        best,
     })
 }

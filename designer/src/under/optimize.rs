@@ -4,7 +4,8 @@
 //!
 //! Nelder-Mead on `(vec(Kdp), ln tau)`, started from a given design and from
 //! scaled copies of it; a point outside the cone, or one whose spectrum
-//! cannot be computed, is worse than any other. The abscissa is not smooth
+//! cannot be computed (after the engine's own retries; such points are
+//! counted), is worse than any other. The abscissa is not smooth
 //! (it is a maximum over roots, with cusps where roots collide), which is
 //! why a derivative-free method is used.
 
@@ -26,6 +27,9 @@ pub struct Optimized {
     pub abscissa: f64,
     /// Spectra computed.
     pub evaluations: usize,
+    /// Spectra the engine could not compute even with its retries (each
+    /// scored worse than any other point).
+    pub failures: usize,
 }
 
 /// Minimizes the abscissa over `Kdp` (in the cone of `sensitivity`) and
@@ -45,7 +49,7 @@ pub fn optimize(
     options: &SpectrumOptions,
 ) -> Optimized {
     let (m, n) = kdp0.shape();
-    let mut evaluations = 0;
+    let (mut evaluations, mut failures) = (0, 0);
     let mut objective = |x: &[f64]| -> f64 {
         let kdp = DMatrix::from_row_slice(m, n, &x[..m * n]);
         let tau = x[m * n].exp();
@@ -53,11 +57,13 @@ pub fn optimize(
             return f64::INFINITY;
         }
         evaluations += 1;
-        closed_loop(plant, kp, &kdp, tau)
-            .to_dde()
-            .ok()
-            .and_then(|dde| rightmost(&dde, 0.0, options).ok())
-            .map_or(f64::INFINITY, |s| s.abscissa())
+        match rightmost(&closed_loop(plant, kp, &kdp, tau), 0.0, options) {
+            Ok(s) => s.abscissa(),
+            Err(_) => {
+                failures += 1;
+                f64::INFINITY
+            }
+        }
     };
     let start: Vec<f64> =
         kdp0.row_iter().flat_map(|r| r.iter().copied().collect::<Vec<_>>()).chain([tau0.ln()]).collect();
@@ -81,7 +87,8 @@ pub fn optimize(
         x = k.into_iter().chain([tau.ln()]).collect();
         abscissa = a;
     }
-    Optimized { kdp: DMatrix::from_row_slice(m, n, &x[..m * n]), tau: x[m * n].exp(), abscissa, evaluations }
+    let kdp = DMatrix::from_row_slice(m, n, &x[..m * n]);
+    Optimized { kdp, tau: x[m * n].exp(), abscissa, evaluations, failures }
 }
 
 /// Nelder-Mead with the standard coefficients, `iterations` steps.

@@ -40,8 +40,7 @@ pub fn run(args: &RootsArgs, format: Format) -> Result<(), CliError> {
     if let Method::Pade(order) = args.method {
         return pade(&system, order, args.window, format);
     }
-    let dde = system.to_dde().map_err(CliError::failed)?;
-    let spectrum = rightmost(&dde, args.window, &SpectrumOptions::default())?;
+    let spectrum = rightmost(&system, args.window, &SpectrumOptions::default())?;
     let json = Json {
         plant: loaded.file.name.clone(),
         controller: args.controller.display().to_string(),

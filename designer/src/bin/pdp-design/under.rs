@@ -32,10 +32,19 @@ struct Json {
     critical_delays: Vec<CrossingJson>,
     stable_intervals: Vec<(f64, f64)>,
     stable_interval: Option<(f64, f64)>,
+    best_delay: Option<BestJson>,
     tau: f64,
     abscissa: f64,
     optimized: Option<OptimizedJson>,
     controller_file: Option<String>,
+}
+
+/// `--tau auto`: the best delay of the first stable interval, before it is
+/// rounded to the tick grid.
+#[derive(Serialize)]
+struct BestJson {
+    tau: f64,
+    abscissa: f64,
 }
 
 #[derive(Serialize)]
@@ -74,6 +83,7 @@ struct OptimizedJson {
     tau: f64,
     abscissa: f64,
     evaluations: usize,
+    failures: usize,
 }
 
 pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
@@ -101,9 +111,7 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
     let mut d =
         design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
     if tau == TauChoice::Best {
-        let snapped = snap(d.tau, args.tick_rate);
-        d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options)
-            .map_err(|e| explain(&args.plant, e))?;
+        d = d.at_delay(&loaded.linear, snap(d.tau, args.tick_rate), &options).map_err(|e| explain(&args.plant, e))?;
     }
     // Undamped: step 1 must leave simple eigenvalues on the imaginary axis;
     // damped (Remark 4): in the open left half plane.
@@ -125,14 +133,18 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
         )));
     }
     let interval = d.interval_of_tau();
-    if interval.is_none() || !(d.abscissa < 0.0) {
-        let stable: Vec<String> = d.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+    let stable: Vec<String> = d.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+    let stable = if stable.is_empty() { "none".to_owned() } else { stable.join(", ") };
+    if !d.resolved {
         return Err(CliError::input(format!(
-            "--tau {}: the loop is not asymptotically stable at this delay (abscissa {:.4}); stable delays up to {} s: {}",
-            d.tau,
-            d.abscissa,
-            args.tau_max,
-            if stable.is_empty() { "none".to_owned() } else { stable.join(", ") }
+            "--tau {}: the delay is beyond what the spectrum engine resolves (the roots near the imaginary axis need more collocation nodes than its limit): no verdict at this delay; stable delays up to {} s: {stable}",
+            d.tau, args.tau_max
+        )));
+    }
+    if interval.is_none() || !(d.abscissa < 0.0) {
+        return Err(CliError::input(format!(
+            "--tau {}: the loop is not asymptotically stable at this delay (abscissa {:.4}); stable delays up to {} s: {stable}",
+            d.tau, d.abscissa, args.tau_max
         )));
     }
     let optimized = args.optimize.then(|| {
@@ -250,6 +262,7 @@ fn to_json(
             .collect(),
         stable_intervals: d.stable_intervals.clone(),
         stable_interval: interval,
+        best_delay: d.best.map(|(tau, abscissa)| BestJson { tau, abscissa }),
         tau: d.tau,
         abscissa: d.abscissa,
         optimized: optimized.map(|o| OptimizedJson {
@@ -257,6 +270,7 @@ fn to_json(
             tau: o.tau,
             abscissa: o.abscissa,
             evaluations: o.evaluations,
+            failures: o.failures,
         }),
         controller_file,
     }
@@ -290,6 +304,12 @@ fn print_text(j: &Json) {
     }
     let intervals: Vec<String> = j.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
     println!("stable delays: {}", intervals.join(", "));
+    if let Some(b) = &j.best_delay {
+        println!(
+            "best delay of the first stable interval: tau = {:.6} s (spectral abscissa {:.6} 1/s), rounded to the tick grid:",
+            b.tau, b.abscissa
+        );
+    }
     println!("tau = {:.6} s: spectral abscissa {:.6} 1/s", j.tau, j.abscissa);
     if let Some(o) = &j.optimized {
         println!(
@@ -300,6 +320,12 @@ fn print_text(j: &Json) {
             o.abscissa / j.abscissa,
             o.evaluations
         );
+        if o.failures > 0 {
+            println!(
+                "  ({} of those spectra could not be computed, even with the engine's retries: scored as the worst points)",
+                o.failures
+            );
+        }
     }
     if let Some(f) = &j.controller_file {
         println!("controller file written: {f}");
