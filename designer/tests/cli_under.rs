@@ -121,6 +121,16 @@ fn bad_input_of_the_under_actuated_commands() {
         &["--tau 0.25", "not asymptotically stable", "(0.000000, 0.198627)"],
     );
     bad(&["under", "--plant", &dip(), "--kdp", "13.4"], &["--kdp", "2 (m x n)"]);
+    // A delay far beyond the plant's time scale: no bogus abscissa.
+    bad(
+        &["under", "--plant", &dip(), "--kdp", "13.4,-22.5", "--tau", "1e9"],
+        &["--tau 1000000000", "beyond what the spectrum engine resolves", "(0.000000, 0.198627)"],
+    );
+    // A plant too large for the search budget of --optimize (101 unknowns).
+    bad(
+        &["under", "--plant", &plant("chain-100.toml"), "--optimize"],
+        &["--optimize", "chain-100.toml", "101 unknowns", "search budget of 64"],
+    );
     let manipulator = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
     bad(
         &["roots", "--plant", &dip(), "--controller", &manipulator],

@@ -75,7 +75,10 @@ impl Solves {
 /// Which dense solver order [`dense_eigenvalues`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Order {
-    /// faer first at every size (the engine).
+    /// faer first at every size (the engine): nalgebra's QR iteration stalls
+    /// on some small collocation matrices (the paper's pendulum at N = 13
+    /// spends 40 ms before giving up), and faer's blocked algorithm wins on
+    /// large ones.
     FaerFirst,
     /// As [`approximate_roots`] (the baseline engine).
     Baseline,
@@ -83,28 +86,39 @@ pub(crate) enum Order {
 
 /// Eigenvalues of the collocation matrix with N intervals, retried with one
 /// more node (up to [`RETRIES`] times) when the QR iteration does not
-/// converge, which happens for isolated sizes (and an ODE's matrix is tried
-/// again as it is). Returns them with the size that converged.
+/// converge, which happens for isolated sizes. An ODE's matrix has no size
+/// to change: it is retried in another order of its states, a permutation
+/// similarity (same eigenvalues, another path for the iteration). Returns
+/// them with the size that converged.
 pub(crate) fn dense_eigenvalues(
     dde: &Dde,
     n: usize,
     order: Order,
     solves: &mut Solves,
 ) -> Result<(Vec<C64>, usize), SpectrumError> {
-    let retries = if dde.tau_max() == 0.0 { 0 } else { RETRIES };
-    for size in n..=n + retries {
+    let ode = dde.tau_max() == 0.0;
+    for attempt in 0..=RETRIES {
         if solves.injected_failure() {
             continue;
         }
+        let size = if ode { n } else { n + attempt };
+        let a = matrix(dde, size);
+        let a = if ode && attempt > 0 { rotated(&a, attempt) } else { a };
         let values = match order {
-            Order::FaerFirst => eigenvalues(dde, size),
-            Order::Baseline => approximate_roots(dde, size),
+            Order::FaerFirst => faer_eigenvalues(&a).or_else(|| schur_eigenvalues(&a)),
+            Order::Baseline => baseline_order(&a),
         };
         if let Some(values) = values {
             return Ok((values, size));
         }
     }
     Err(SpectrumError::NoConvergence(dde.dim() * (n + 1)))
+}
+
+/// `P A P^T` for the cyclic shift of the indices by `k`.
+fn rotated(a: &DMatrix<f64>, k: usize) -> DMatrix<f64> {
+    let d = a.nrows();
+    DMatrix::from_fn(d, d, |i, j| a[((i + k) % d, (j + k) % d)])
 }
 
 /// Chebyshev extremal nodes on `[-1, 1]`, `x_j = cos(j pi / N)`.
@@ -176,21 +190,15 @@ pub fn generator_matrix(dde: &Dde, n: usize) -> DMatrix<f64> {
 /// Schur form first below size 200, faer's above. `None` if the QR
 /// iteration does not converge.
 pub fn approximate_roots(dde: &Dde, n: usize) -> Option<Vec<C64>> {
-    let a = matrix(dde, n);
-    if a.nrows() >= 200 {
-        faer_eigenvalues(&a).or_else(|| schur_eigenvalues(&a))
-    } else {
-        schur_eigenvalues(&a).or_else(|| faer_eigenvalues(&a))
-    }
+    baseline_order(&matrix(dde, n))
 }
 
-/// The same with faer first at every size: nalgebra's QR iteration stalls
-/// on some small collocation matrices (the paper's pendulum at N = 13
-/// spends 40 ms before giving up), and faer's blocked algorithm wins on
-/// large ones.
-fn eigenvalues(dde: &Dde, n: usize) -> Option<Vec<C64>> {
-    let a = matrix(dde, n);
-    faer_eigenvalues(&a).or_else(|| schur_eigenvalues(&a))
+fn baseline_order(a: &DMatrix<f64>) -> Option<Vec<C64>> {
+    if a.nrows() >= 200 {
+        faer_eigenvalues(a).or_else(|| schur_eigenvalues(a))
+    } else {
+        schur_eigenvalues(a).or_else(|| faer_eigenvalues(a))
+    }
 }
 
 fn matrix(dde: &Dde, n: usize) -> DMatrix<f64> {

@@ -101,7 +101,10 @@ pub(crate) fn rightmost(p: &Problem, window: f64, options: &SpectrumOptions) -> 
     // The estimate may be a stalled Newton iterate near a multiple root, off
     // by far more than a simple root would be: search a wider strip, then trim.
     let line = estimate - window - 0.05 * (1.0 + estimate.abs());
-    let mut spectrum = if p.delta.root_radius(line) <= approx.covers {
+    // A discretization already at its size limit would only be made again.
+    let same =
+        approx.capped && nodes_for(p.delta.root_radius(line), p.dde.tau_max(), options.min_nodes) >= approx.nodes;
+    let mut spectrum = if p.delta.root_radius(line) <= approx.covers || same {
         confirmed(p, approx, line, options, &mut solves)?
     } else {
         let approx = approximate(p, line, None, options, &mut solves)?;

@@ -17,6 +17,7 @@ use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 use nalgebra::{DMatrix, DVector};
 
+use super::RETRIES;
 use super::collocation::{Solves, differentiation, interpolation_row, nodes};
 use super::dde::{C64, Dde};
 
@@ -33,6 +34,7 @@ struct ShiftInvert {
     taps: Vec<(Mat<f64>, Mat<f64>)>,
     /// LU of `A0 + sum_k A_k e_k(sigma) - sigma I`.
     lu: faer::linalg::solvers::PartialPivLu<f64>,
+    sigma: f64,
     scale: f64,
 }
 
@@ -63,7 +65,7 @@ impl ShiftInvert {
         // A singular block shows as a non-finite solve.
         let probe = lu.solve(Mat::<f64>::from_fn(d, 1, |i, _| 1.0 + i as f64));
         let finite = (0..d).all(|i| probe[(i, 0)].is_finite());
-        finite.then(|| Self { d, n, g_t: to_faer(&g.transpose()), g: g0, taps, lu, scale })
+        finite.then(|| Self { d, n, g_t: to_faer(&g.transpose()), g: g0, taps, lu, sigma, scale })
     }
 
     /// The operator's size `d (N + 1)`.
@@ -101,7 +103,8 @@ pub(crate) type Ritz = (C64, DVector<C64>);
 /// at `theta = 0`; `None` when `sigma` is an eigenvalue or the iteration
 /// does not converge within its basis (at most `4 count + 200` vectors, and
 /// never a third of the operator's size: the dense solver is then the
-/// better tool).
+/// better tool). An injected failure is retried from another start vector
+/// (up to [`RETRIES`] times).
 ///
 /// Arnoldi's method with full reorthogonalization on the scaled inverse
 /// `radius (A_N - sigma I)^-1`, whose eigenvalues `theta = radius /
@@ -122,15 +125,21 @@ pub(crate) fn eigenvalues_near(
     solves: &mut Solves,
 ) -> Option<Vec<Ritz>> {
     let op = ShiftInvert::new(dde, n_nodes, sigma, radius)?;
-    if solves.injected_failure() {
-        return None;
-    }
+    // A full basis is no accident of the start vector: only an injected
+    // failure is retried here; the engine falls back to the dense solver.
+    let attempt = (0..=RETRIES).find(|_| !solves.injected_failure())?;
+    arnoldi(&op, n, count, attempt)
+}
+
+/// One Arnoldi run of [`eigenvalues_near`]; `attempt` varies the start vector.
+fn arnoldi(op: &ShiftInvert, n: usize, count: usize, attempt: usize) -> Option<Vec<Ritz>> {
+    let (sigma, radius) = (op.sigma, op.scale);
     let size = op.nrows();
     let max_basis = (4 * count + 200).min(size / 3);
     let mut basis = Mat::<f64>::zeros(size, max_basis + 1);
     let mut hessenberg = Mat::<f64>::zeros(max_basis + 1, max_basis);
     // A deterministic start vector with every component non-zero.
-    let start: Vec<f64> = (0..size).map(|i| 1.0 + 0.5 * ((i * 7919 % 101) as f64 / 101.0)).collect();
+    let start: Vec<f64> = (0..size).map(|i| 1.0 + 0.5 * (((i + 31 * attempt) * 7919 % 101) as f64 / 101.0)).collect();
     let norm = start.iter().map(|x| x * x).sum::<f64>().sqrt();
     for (i, x) in start.iter().enumerate() {
         basis[(i, 0)] = x / norm;
@@ -184,9 +193,6 @@ pub(crate) fn eigenvalues_near(
                 })
                 .collect();
             return Some(values);
-        }
-        if breakdown {
-            return None;
         }
         previous = if converged { inside.len() } else { usize::MAX };
         // Once converged, a short step confirms that no more appear.

@@ -30,10 +30,10 @@
 //! assert!(sweep.points[10].abscissa < 0.0);
 //! ```
 
-mod best;
+mod refine;
 mod track;
 
-pub use best::{BEST_TAU_GRID, best_tau};
+pub use refine::{BEST_TAU_GRID, best_tau};
 
 use crate::closed_loop::DelayedSecondOrder;
 use crate::spectrum::{C64, SpectrumError, SpectrumOptions};
@@ -57,6 +57,10 @@ pub struct Sweep {
     pub points: Vec<SweepPoint>,
     /// How many spectra were computed by the collocation engine.
     pub global_checks: usize,
+    /// The delays after the first point where `alpha` crosses zero,
+    /// refined between the grid points (a pair of roots crosses the
+    /// imaginary axis there: a critical delay, Eqs. 37-42).
+    pub zero_crossings: Vec<f64>,
     /// How many times a check found the continued roots incomplete: the
     /// count of the argument principle disagreed with them
     /// ([`Certification::Count`]), or a periodic check found a root right
@@ -146,7 +150,11 @@ pub enum SweepError {
 /// for). Every abscissa is the real part of a root of the exact equation.
 /// `tau = 0` is allowed (an ODE: `K_d` adds to `K`).
 pub fn tau_sweep(system: &DelayedSecondOrder, taus: &[f64], options: &SweepOptions) -> Result<Sweep, SweepError> {
-    Ok(Tracker::sweep(system, taus, options)?.0)
+    let (mut sweep, history) = Tracker::sweep(system, taus, options)?;
+    let mut tracker = Tracker::new(system, options)?;
+    sweep.zero_crossings = refine::zero_crossings(&mut tracker, taus, &sweep.points, &history)?;
+    sweep.global_checks += tracker.checks();
+    Ok(sweep)
 }
 
 fn check_grid(taus: &[f64], options: &SweepOptions) -> Result<(), SweepError> {

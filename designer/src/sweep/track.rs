@@ -91,6 +91,11 @@ impl<'a> Tracker<'a> {
         Ok(Self { system, delta, options, checks: 0, corrections: 0 })
     }
 
+    /// How many spectra the collocation engine computed.
+    pub fn checks(&self) -> usize {
+        self.checks
+    }
+
     /// `Delta(s, tau)` (the delayed term kept at `tau = 0`, where `e^0 = 1`).
     fn at(&self, tau: f64) -> CharacteristicMatrix {
         self.delta.with_delays(&[tau]).unwrap_or_else(|| self.delta.clone())
@@ -133,7 +138,8 @@ impl<'a> Tracker<'a> {
             points.push(point(tau, &tracked));
             history.push(tracked.clone());
         }
-        Ok((Sweep { points, global_checks: me.checks, corrections: me.corrections }, history))
+        let sweep = Sweep { points, zero_crossings: Vec::new(), global_checks: me.checks, corrections: me.corrections };
+        Ok((sweep, history))
     }
 
     /// The continued roots if the count agrees with them, else the check's.

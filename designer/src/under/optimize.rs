@@ -16,6 +16,12 @@ use crate::spectrum::{SpectrumOptions, rightmost};
 use crate::under::design::closed_loop;
 use crate::under::sensitivity::{Sensitivity, first_violation};
 
+/// Most unknowns (`m n` entries of Kdp and the delay) the search takes: its
+/// first simplex alone costs that many spectra plus one, and 120 steps per
+/// start cannot move a simplex of many more. A 50-mass chain with one input
+/// (51 unknowns) takes about 700 spectra.
+pub const MAX_UNKNOWNS: usize = 64;
+
 /// The optimized design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Optimized {

@@ -9,7 +9,7 @@ use wire::{ControllerFile, PdpLaw};
 use crate::args::{Format, FullyArgs};
 use crate::error::CliError;
 use crate::inputs::{LoadedPlant, load_plant, write_file};
-use crate::output::{matrix_text, print_json, rows};
+use crate::output::{informative, matrix_text, print_json, rows};
 
 #[derive(Serialize)]
 struct ModeJson {
@@ -160,7 +160,7 @@ fn controller(loaded: &LoadedPlant, design: &FullyActuatedDesign) -> ControllerF
         dof: loaded.plant.dof(),
         inputs: loaded.plant.inputs(),
         note: format!("pdp-design fully, tau = {} s (§3.1: P = -Kp, D = -Kdp)", design.tau),
-        abscissa: Some(design.abscissa),
+        abscissa: Some(informative(design.abscissa)),
         pdp: Some(PdpLaw { tau_s: design.tau, position_gain: rows(&p), delayed_gain: rows(&d) }),
         lqr: None,
     }

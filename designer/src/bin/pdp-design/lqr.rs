@@ -10,7 +10,7 @@ use wire::{ControllerFile, LqrLaw};
 use crate::args::{Format, LqrArgs};
 use crate::error::CliError;
 use crate::inputs::{load_plant, write_file};
-use crate::output::{print_json, rows};
+use crate::output::{informative, print_json, rows};
 use crate::weights::weights;
 
 #[derive(Serialize)]
@@ -38,7 +38,7 @@ pub fn run(args: &LqrArgs, format: Format) -> Result<(), CliError> {
             dof: n,
             inputs: m,
             note: "pdp-design lqr (Eq. 57, u = -K_sf [q; q'])".into(),
-            abscissa: Some(abscissa),
+            abscissa: Some(informative(abscissa)),
             pdp: None,
             lqr: Some(LqrLaw { state_gain: rows(&care.gain) }),
         };

@@ -22,6 +22,19 @@ pub fn matrix_text(name: &str, m: &DMatrix<f64>) -> String {
     out
 }
 
+/// A spectral abscissa as a controller file records it (for information):
+/// to 7 significant digits, what the engine guarantees even where the
+/// abscissa is ill-conditioned (a design on a cusp of two colliding roots,
+/// as the optimized pendulum's, holds it to about 1e-8), so that the files
+/// regenerate byte for byte whatever the rounding of the last computation.
+pub fn informative(abscissa: f64) -> f64 {
+    if !(abscissa.is_finite() && abscissa != 0.0) {
+        return abscissa;
+    }
+    let scale = 10f64.powi(6 - abscissa.abs().log10().floor() as i32);
+    (abscissa * scale).round() / scale
+}
+
 /// Prints a value as pretty JSON on stdout.
 pub fn print_json(value: &impl Serialize) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value).map_err(CliError::failed)?;

@@ -61,13 +61,7 @@ pub fn run(args: &SweepArgs, format: Format) -> Result<(), CliError> {
         let a: Vec<f64> = sweep.points.iter().map(|p| p.abscissa).collect();
         let (i_min, _) =
             a.iter().enumerate().skip(1).fold((0, f64::INFINITY), |b, (i, v)| if *v < b.1 { (i, *v) } else { b });
-        let zero_crossings = a
-            .windows(2)
-            .enumerate()
-            .skip(1)
-            .filter(|(_, w)| (w[0] < 0.0) != (w[1] < 0.0))
-            .map(|(i, w)| taus[i] + (taus[i + 1] - taus[i]) * w[0] / (w[0] - w[1]))
-            .collect();
+        let zero_crossings = sweep.zero_crossings.clone();
         curves.push(Curve {
             kdp: kdp.0.clone(),
             min_tau: taus[i_min],

@@ -4,7 +4,7 @@ use designer::care::CareError;
 use designer::critical::Direction;
 use designer::spectrum::SpectrumOptions;
 use designer::under::design::{TauChoice, UnderActuatedDesign, UnderActuatedError, design_under};
-use designer::under::optimize::{Optimized, optimize};
+use designer::under::optimize::{MAX_UNKNOWNS, Optimized, optimize};
 use designer::under::step1::Step1Error;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -13,7 +13,7 @@ use wire::{ControllerFile, PdpLaw};
 use crate::args::{Format, TauArg, UnderArgs};
 use crate::error::CliError;
 use crate::inputs::{LoadedPlant, load_plant, write_file};
-use crate::output::{print_json, rows};
+use crate::output::{informative, print_json, rows};
 use crate::weights::weights;
 
 #[derive(Serialize)]
@@ -90,6 +90,13 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     let (q, r) = weights(&args.weights, n, m)?;
+    if args.optimize && n * m + 1 > MAX_UNKNOWNS {
+        return Err(CliError::input(format!(
+            "--optimize: {}: Kdp ({m} x {n}) and the delay are {} unknowns, beyond the search budget of {MAX_UNKNOWNS} (Nelder-Mead); give Kdp by Eq. (36) with --kdp, or leave it to Appendix A",
+            args.plant.display(),
+            n * m + 1
+        )));
+    }
     let options = SpectrumOptions::default();
     let (kdp, source) = match (&args.kdp, loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref())) {
         (Some(k), _) => (k.0.clone(), "--kdp".to_owned()),
@@ -339,7 +346,7 @@ fn controller(loaded: &LoadedPlant, kp: &DMatrix<f64>, kdp: &DMatrix<f64>, tau: 
         dof: loaded.plant.dof(),
         inputs: loaded.plant.inputs(),
         note: format!("pdp-design under, tau = {tau} s (§3.2: P = Kp + Kdp, D = -Kdp)"),
-        abscissa: Some(abscissa),
+        abscissa: Some(informative(abscissa)),
         pdp: Some(PdpLaw { tau_s: tau, position_gain: rows(&(kp + kdp)), delayed_gain: rows(&-kdp) }),
         lqr: None,
     }

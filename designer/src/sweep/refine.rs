@@ -1,8 +1,9 @@
-//! The delay that minimizes the spectral abscissa (the paper's choice
-//! tau = 0.14 s in §4.2, Fig. 6).
+//! Refinements between the grid points of a sweep: the delay that
+//! minimizes the spectral abscissa (the paper's choice tau = 0.14 s in
+//! §4.2, Fig. 6), and the delays where it crosses zero.
 
 use super::track::{DUPLICATE, MERGING, Track, Tracker, abscissa};
-use super::{SweepError, SweepOptions};
+use super::{SweepError, SweepOptions, SweepPoint};
 use crate::closed_loop::DelayedSecondOrder;
 
 /// Grid size of the sweep that [`best_tau`] refines.
@@ -96,6 +97,53 @@ fn followed(tracker: &mut Tracker, roots: &[Track], tau: f64, t: f64, exact: boo
         Some(c) if tracker.certifies(&c, t) => Ok(abscissa(&c)),
         _ => Ok(abscissa(&tracker.global(t)?)),
     }
+}
+
+/// The delays in `(taus[1], taus[last]]` where `alpha` changes sign between
+/// two grid points, each refined by the Illinois variant of regula falsi
+/// on `alpha(t)` followed from the left grid point's certified roots (to
+/// `1e-13 (1 + t)`): where a pair of roots crosses the imaginary axis,
+/// which the critical delays of Eqs. (37)-(42) give independently. The
+/// first point is skipped (at `tau = 0` an undamped loop has every root on
+/// the axis).
+pub(super) fn zero_crossings(
+    tracker: &mut Tracker,
+    taus: &[f64],
+    points: &[SweepPoint],
+    history: &[Vec<Track>],
+) -> Result<Vec<f64>, SweepError> {
+    let mut out = Vec::new();
+    for i in 1..points.len().saturating_sub(1) {
+        let (fa, fb) = (points[i].abscissa, points[i + 1].abscissa);
+        if (fa < 0.0) == (fb < 0.0) {
+            continue;
+        }
+        let f = |tracker: &mut Tracker, t: f64| followed(tracker, &history[i], taus[i], t, false);
+        let (mut a, mut b, mut fa, mut fb) = (taus[i], taus[i + 1], fa, fb);
+        let mut side = 0;
+        for _ in 0..100 {
+            if (b - a).abs() <= 1e-13 * (1.0 + b.abs()) || fa == 0.0 {
+                break;
+            }
+            let c = (a * fb - b * fa) / (fb - fa);
+            let fc = f(tracker, c)?;
+            if (fc < 0.0) == (fb < 0.0) {
+                (b, fb) = (c, fc);
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                (a, fa) = (c, fc);
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        out.push(if fa.abs() <= fb.abs() { a } else { b });
+    }
+    Ok(out)
 }
 
 /// Golden-section search for the minimum of `f` on `[a, b]`, to a bracket
