@@ -60,17 +60,7 @@ fn linearize_dip_cart_gives_eq56() {
 
 #[test]
 fn fully_with_the_papers_gains_gives_eq53() {
-    let v = json(&[
-        "fully",
-        "--plant",
-        &plant("manipulator.toml"),
-        "--tau",
-        "0.1",
-        "--modal-kp=-200,-240",
-        "--modal-kdp=80,100",
-        "--format",
-        "json",
-    ]);
+    let v = common::fully_with_the_papers_gains();
     let modes = v["modes"].as_array().expect("modes");
     let k: Vec<f64> = modes.iter().map(|m| m["stiffness"].as_f64().expect("k")).collect();
     assert!((k[0] + 23.7834).abs() < 5e-4 && (k[1] + 89.0607).abs() < 5e-4, "{k:?}");
@@ -165,8 +155,10 @@ fn chart_writes_svg_and_json() {
 
 const LINEAR: &str = "[linear]\nmass = [[2.0, 0.0], [0.0, 1.0]]\nstiffness = [[-1.0, 0.5], [0.5, -2.0]]\ninput = [[1.0, 0.0], [0.0, 1.0]]\n";
 
+/// A scratch plant file of the bad-input test, in a folder of its own (the
+/// test removes it while the other tests still write theirs).
 fn linear_with(name: &str, from: &str, to: &str) -> String {
-    let path = scratch(name, &LINEAR.replace(from, to));
+    let path = common::scratch("cli-bad", name, &LINEAR.replace(from, to));
     path.to_str().expect("utf-8").to_owned()
 }
 
@@ -222,19 +214,7 @@ fn bad_input_is_one_line_and_exit_2() {
 #[test]
 fn simulate_checks_fig3_and_refuses_a_fractional_delay() {
     let controller = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
-    let v = json(&[
-        "simulate",
-        "--plant",
-        &plant("manipulator.toml"),
-        "--controller",
-        &controller,
-        "--initial",
-        "0.1,-0.1",
-        "--duration",
-        "5",
-        "--format",
-        "json",
-    ]);
+    let v = common::fig3_simulation(&controller);
     let last = v[0]["final_deviation"].as_f64().expect("final deviation");
     println!("final max|theta| after 5 s: {last} (Fig. 3: < 1e-3)");
     assert!(last < 1e-3);

@@ -38,19 +38,7 @@ fn under_reproduces_eqs_62_to_64() {
 
 #[test]
 fn sweep_draws_fig6_and_agrees_with_roots() {
-    let v = json(&[
-        "sweep",
-        "--plant",
-        &dip(),
-        "--kdp",
-        "13.4,-22.5",
-        "--tau-max",
-        "0.3",
-        "--points",
-        "301",
-        "--format",
-        "json",
-    ]);
+    let v = common::fig6_sweep();
     let tau: Vec<f64> = v["tau"].as_array().expect("tau").iter().map(num).collect();
     let curve = &v["curves"][0];
     let a: Vec<f64> = curve["abscissa"].as_array().expect("abscissa").iter().map(num).collect();

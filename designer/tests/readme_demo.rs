@@ -32,17 +32,7 @@ fn assert_printed(what: &str, value: f64, decimals: usize, readme: &str) {
 #[test]
 fn manipulator_rows_of_section_4_1() {
     // Eqs. (49)-(53): the paper's modal gains.
-    let v = json(&[
-        "fully",
-        "--plant",
-        &plant("manipulator.toml"),
-        "--tau",
-        "0.1",
-        "--modal-kp=-200,-240",
-        "--modal-kdp=80,100",
-        "--format",
-        "json",
-    ]);
+    let v = common::fully_with_the_papers_gains();
     let modes = v["modes"].as_array().expect("modes");
     assert_printed("modal stiffness 1", num(&modes[0]["stiffness"]), 4, "-23.7834");
     assert_printed("modal stiffness 2", num(&modes[1]["stiffness"]), 4, "-89.0607");
@@ -61,19 +51,7 @@ fn manipulator_rows_of_section_4_1() {
     assert_printed("abscissa (fastest decay)", num(&v["abscissa"]), 3, "-10.000");
     assert_printed("decay rate against the paper's", num(&v["abscissa"]) / num(&v["published"]["abscissa"]), 2, "2.04");
     // Fig. 3: the nonlinear manipulator under the paper's gains.
-    let v = json(&[
-        "simulate",
-        "--plant",
-        &plant("manipulator.toml"),
-        "--controller",
-        &repo("controllers/manipulator-paper.toml"),
-        "--initial",
-        "0.1,-0.1",
-        "--duration",
-        "5",
-        "--format",
-        "json",
-    ]);
+    let v = common::fig3_simulation(&repo("controllers/manipulator-paper.toml"));
     let last = num(&v[0]["final_deviation"]);
     println!("Fig. 3: final max|theta| {last:.1e} (README: 4.7e-13)");
     assert_eq!(format!("{last:.1e}"), "4.7e-13");
@@ -126,19 +104,7 @@ fn pendulum_rows_of_section_4_2() {
     }
     assert_printed("LQR abscissa", num(&v["abscissa"]), 4, "-3.5051");
     // Fig. 6.
-    let v = json(&[
-        "sweep",
-        "--plant",
-        &dip,
-        "--kdp",
-        "13.4,-22.5",
-        "--tau-max",
-        "0.3",
-        "--points",
-        "301",
-        "--format",
-        "json",
-    ]);
+    let v = common::fig6_sweep();
     let curve = &v["curves"][0];
     assert!(num(&curve["abscissa"][0]).abs() < 1e-9, "0 at tau = 0");
     assert_printed("Fig. 6 minimum", num(&curve["min_abscissa"]), 4, "-2.4445");
@@ -169,19 +135,7 @@ fn pendulum_rows_of_section_4_2() {
 #[test]
 fn the_sweeps_zero_crossing_is_the_critical_delay() {
     let dip = plant("dip-cart.toml");
-    let sweep = json(&[
-        "sweep",
-        "--plant",
-        &dip,
-        "--kdp",
-        "13.4,-22.5",
-        "--tau-max",
-        "0.3",
-        "--points",
-        "301",
-        "--format",
-        "json",
-    ]);
+    let sweep = common::fig6_sweep();
     let crossing = num(&sweep["curves"][0]["zero_crossings"][0]);
     let design = json(&["under", "--plant", &dip, "--kdp", "13.4,-22.5", "--tau", "0.14", "--format", "json"]);
     let critical = num(&design["critical_delays"][0]["tau"]);

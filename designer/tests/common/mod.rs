@@ -39,6 +39,27 @@ pub fn scratch(tag: &str, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// `pdp-design sweep` of Fig. 6 as the README runs it (JSON).
+pub fn fig6_sweep() -> Value {
+    let dip = plant("dip-cart.toml");
+    json(&["sweep", "--plant", &dip, "--kdp", "13.4,-22.5", "--tau-max", "0.3", "--points", "301", "--format", "json"])
+}
+
+/// `pdp-design fully` with the paper's modal gains (Eqs. 49-53), JSON.
+pub fn fully_with_the_papers_gains() -> Value {
+    let manipulator = plant("manipulator.toml");
+    let gains = ["--tau", "0.1", "--modal-kp=-200,-240", "--modal-kdp=80,100", "--format", "json"];
+    json(&[&["fully", "--plant", manipulator.as_str()][..], &gains[..]].concat())
+}
+
+/// `pdp-design simulate` of Fig. 3 (the manipulator from (0.1, -0.1) rad,
+/// 5 s) under `controller`, JSON.
+pub fn fig3_simulation(controller: &str) -> Value {
+    let manipulator = plant("manipulator.toml");
+    let from = ["--initial", "0.1,-0.1", "--duration", "5", "--format", "json"];
+    json(&[&["simulate", "--plant", manipulator.as_str(), "--controller", controller][..], &from[..]].concat())
+}
+
 /// Runs `args`, expects exit status 2 and one line on stderr containing
 /// every piece of `wants`, and no panic.
 pub fn bad(args: &[&str], wants: &[&str]) {
