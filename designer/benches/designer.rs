@@ -3,13 +3,15 @@
 //! Groups (run one with `cargo bench -p designer --bench designer -- <group>`):
 //!
 //! * `fig6_sweep`: [`tau_sweep`] over 301 delays in `[0, 0.3]` on the paper's
-//!   double inverted pendulum (DIP) closed loop, §4.2, Fig. 6.
-//! * `chain50_spectrum`: one [`rightmost`] call (window 0.1) on a 50-DOF
-//!   mass-spring chain with one delayed input (a 100-dimensional DDE), and
-//!   the eigen-decompositions of its collocation matrices on their own. One
-//!   call takes minutes, so it is timed once (not looped by criterion);
-//!   `DESIGNER_BENCH_BREAKDOWN=1` also times each collocation eigenproblem
-//!   it solves (another ~2.5 min), to show where the time goes.
+//!   double inverted pendulum (DIP) closed loop, §4.2, Fig. 6: the certified
+//!   continuation (`new`) and, in the same run, the sweep before issue 15
+//!   (`before`: periodic checks by [`Engine::Baseline`]).
+//! * `chain_spectrum`: one [`rightmost`] call (window 0.1) on chains of 10,
+//!   25, 50, 100 and 200 unit masses and springs with one delayed input (DDE
+//!   dimension 2n), by the engine (criterion medians) and, once each for the
+//!   chains of up to 50 masses, by [`Engine::Baseline`] (minutes per call
+//!   at 50: timed once, not looped); the growth exponent of the engine's
+//!   time against n, and the 50-mass chain's roots against a dense solve.
 //! * `care`: [`care`] on the DIP's 4-state LQR problem (Eqs. 57-58) and on
 //!   random 40- and 100-state systems.
 //! * `lyap`: [`lyap`] on random stable 40- and 100-state matrices.
@@ -34,8 +36,8 @@ use designer::critical::critical_delays;
 use designer::lyapunov::{self, lyap};
 use designer::mode::ModalEquation;
 use designer::noise::{Feedback, SensorNoise, covariance};
-use designer::spectrum::{Dde, SpectrumOptions, collocation, rightmost};
-use designer::sweep::{SweepOptions, tau_sweep};
+use designer::spectrum::{Engine, Spectrum, SpectrumOptions, rightmost};
+use designer::sweep::{Certification, SweepOptions, tau_sweep};
 use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -67,25 +69,27 @@ fn dip_state_space() -> (DMatrix<f64>, DMatrix<f64>) {
     (a, b)
 }
 
-/// Degrees of freedom of the chain.
-const CHAIN_DOF: usize = 50;
-/// Delay of the chain's PDP loop, s.
+/// Degrees of freedom of the chains.
+const CHAIN_DOFS: [usize; 5] = [10, 25, 50, 100, 200];
+/// Chains the baseline engine is timed on (once each: the 50-mass chain takes
+/// about a minute per call, the larger ones would take hours).
+const BASELINE_DOFS: [usize; 3] = [10, 25, 50];
+/// Delay of the chains' PDP loops, s.
 const CHAIN_TAU: f64 = 0.5;
-/// Gains of the chain's PDP law `u = -P q - D q(t - τ)` (on mass 1 only).
+/// Gains of the chains' PDP law `u = -P q - D q(t - τ)` (on mass 1 only).
 const CHAIN_P: f64 = 0.5;
 const CHAIN_D: f64 = -0.3;
 
-/// 50 unit masses, unit springs, both ends fixed to walls (so K is the full
-/// tridiagonal `[-1, 2, -1]`, positive definite: the open loop has 50
-/// undamped modes with frequencies `2 sin(j π / 102)`), force on mass 1,
-/// PDP law `u = -P q - D q(t - τ)` with `P = 0.5 e1ᵀ`, `D = -0.3 e1ᵀ`, τ = 0.5:
-/// `q'' + (K + B P) q + B D q(t - τ) = 0`. `D < 0` because for slow modes
-/// `-D q(t - τ) ≈ -D q + D τ q'`: the delayed term damps only when `D < 0`
-/// (with `D = +0.3` the loop is unstable, abscissa +2.6e-3); here the net
-/// static gain is `P + D = 0.2` and every mode is damped, if barely (the
-/// abscissa is about -8e-6, and all 100 roots lie within the window).
-fn chain_closed_loop() -> DelayedSecondOrder {
-    let n = CHAIN_DOF;
+/// `n` unit masses, unit springs, both ends fixed to walls (so K is the full
+/// tridiagonal `[-1, 2, -1]`, positive definite: the open loop has n
+/// undamped modes with frequencies `2 sin(j π / (2 (n + 1)))`), force on mass
+/// 1, PDP law `u = -P q - D q(t - τ)` with `P = 0.5 e1ᵀ`, `D = -0.3 e1ᵀ`,
+/// τ = 0.5: `q'' + (K + B P) q + B D q(t - τ) = 0`. `D < 0` because for
+/// slow modes `-D q(t - τ) ≈ -D q + D τ q'`: the delayed term damps only
+/// when `D < 0`; here the net static gain is `P + D = 0.2` and every mode is
+/// damped, if barely (for n = 50 the abscissa is about -8e-6, and all 100
+/// roots lie within a window of 0.1).
+fn chain_closed_loop(n: usize) -> DelayedSecondOrder {
     let k = DMatrix::from_fn(n, n, |i, j| match i.abs_diff(j) {
         0 => 2.0,
         1 => -1.0,
@@ -135,7 +139,7 @@ fn random_stable(n: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
 
 /// The benchmark groups of this file.
 const GROUPS: [&str; 7] =
-    ["fig6_sweep", "chain50_spectrum", "care", "lyap", "critical_delays", "mode_unstable_roots", "noise_covariance"];
+    ["fig6_sweep", "chain_spectrum", "care", "lyap", "critical_delays", "mode_unstable_roots", "noise_covariance"];
 
 /// Whether the command line's filter can select benchmarks of `group`, so
 /// that a filtered run skips the (sometimes slow) one-shot set-up and
@@ -188,246 +192,141 @@ fn selected(group: &str) -> bool {
 // Benchmarks
 // ---------------------------------------------------------------------------
 
-/// 1. Fig. 6: the spectral abscissa over 301 delays in `[0, 0.3]`.
+/// The sweep before issue 15: a check by the baseline engine every 10
+/// points and where continuation looks unreliable.
+fn sweep_before() -> SweepOptions {
+    SweepOptions {
+        certification: Certification::Periodic(10),
+        spectrum: SpectrumOptions { engine: Engine::Baseline, ..SpectrumOptions::default() },
+        ..SweepOptions::default()
+    }
+}
+
+/// 1. Fig. 6: the spectral abscissa over 301 delays in `[0, 0.3]`, now and before.
 fn fig6_sweep(c: &mut Criterion) {
     if !selected("fig6_sweep") {
         return;
     }
     let system = dip_closed_loop();
     let taus: Vec<f64> = (0..=300).map(|i| 0.3 * i as f64 / 300.0).collect();
-    let options = SweepOptions::default();
+    let (options, before) = (SweepOptions::default(), sweep_before());
     let dde = system.to_dde().expect("dde");
     let start = Instant::now();
     let sweep = tau_sweep(&system, &taus, &options).expect("sweep");
     let once = start.elapsed();
+    let start = Instant::now();
+    let old = tau_sweep(&system, &taus, &before).expect("sweep before");
+    let once_before = start.elapsed();
     let best = sweep.points.iter().min_by(|a, b| a.abscissa.total_cmp(&b.abscissa)).expect("points");
-    let check = rightmost(&dde, options.window, &options.spectrum).expect("spectrum at 0.14");
+    let difference =
+        sweep.points.iter().zip(&old.points).map(|(a, b)| (a.abscissa - b.abscissa).abs()).fold(0.0, f64::max);
+    let check = rightmost(&system, options.window, &options.spectrum).expect("spectrum at 0.14");
     println!(
-        "[fig6_sweep] DIP: 2 DOF, DDE dimension {}, {} delays in [0, 0.3]; {} global checks, {} corrections; \
-         min alpha = {:.6} at tau = {:.3}; a check at tau = 0.14: {} nodes, collocation matrix {}x{}; \
-         one sweep {:.3?}",
+        "[fig6_sweep] DIP: 2 DOF, DDE dimension {}, {} delays in [0, 0.3]; min alpha = {:.6} at tau = {:.3}, \
+         zero crossing at {:?}\n    now: {} collocation spectra, {} corrections, one sweep {once:.3?} (a spectrum \
+         at tau = 0.14: N = {}, matrix {}x{})\n    before: {} spectra, {} corrections, one sweep {once_before:.3?}; \
+         largest difference of the two sweeps {difference:.1e}",
         dde.dim(),
         sweep.points.len(),
-        sweep.global_checks,
-        sweep.corrections,
         best.abscissa,
         best.tau,
+        sweep.zero_crossings,
+        sweep.global_checks,
+        sweep.corrections,
         check.nodes,
         check.matrix_size,
         check.matrix_size,
-        once,
+        old.global_checks,
+        old.corrections,
     );
     let mut group = c.benchmark_group("fig6_sweep");
     group.sample_size(10).measurement_time(Duration::from_secs(10)).sampling_mode(SamplingMode::Flat);
-    group.bench_function("tau_sweep_301", |b| {
+    group.bench_function("tau_sweep_301/new", |b| {
         b.iter(|| tau_sweep(black_box(&system), black_box(&taus), &options).expect("sweep"));
+    });
+    group.bench_function("tau_sweep_301/before", |b| {
+        b.iter(|| tau_sweep(black_box(&system), black_box(&taus), &before).expect("sweep"));
     });
     group.finish();
 }
 
-/// The collocation sizes N that `rightmost()` goes through, in order (a
-/// replica of its size logic in `spectrum/mod.rs`, for the breakdown): the
-/// size of its first estimate, then those of `roots_right_of()`, enlarged by
-/// half until `last` or the cap `max_matrix_size / d - 1`.
-fn collocation_sizes(
-    dde: &Dde,
-    window: f64,
-    options: &SpectrumOptions,
-    abscissa: f64,
-    last: Option<usize>,
-) -> Vec<usize> {
-    let d = dde.dim();
-    let tau = dde.tau_max();
-    let cap = (options.max_matrix_size / d).saturating_sub(1).max(options.min_nodes);
-    let first = ((1.2 * dde.root_radius(0.0) * tau).ceil() as usize + options.min_nodes)
-        .min((options.max_matrix_size / d).saturating_sub(1));
-    let line = abscissa - window - 0.05 * (1.0 + abscissa.abs());
-    let mut n = ((1.2 * dde.root_radius(line) * tau).ceil() as usize + options.min_nodes).min(cap);
-    let mut sizes = vec![first, n];
-    while last.is_none_or(|l| n < l) && (n + n / 2).min(cap) != n {
-        n = (n + n / 2).min(cap);
-        sizes.push(n);
-    }
-    sizes
+fn count(spectrum: &Spectrum) -> usize {
+    spectrum.roots.iter().map(|r| r.multiplicity).sum()
 }
 
-/// `collocation::approximate_roots(dde, n)` timed: the matrix build on its
-/// own, then the library call (build + real Schur form, retried with looser
-/// deflation thresholds when the QR iteration does not converge). Returns the
-/// call's time and whether it converged.
-fn timed_collocation(dde: &Dde, n: usize) -> (Duration, bool) {
-    let start = Instant::now();
-    let size = black_box(collocation::generator_matrix(dde, n)).nrows();
-    let build = start.elapsed();
-    let start = Instant::now();
-    let converged = black_box(collocation::approximate_roots(dde, n)).is_some();
-    let total = start.elapsed();
-    let verdict = if converged { "converged" } else { "NO CONVERGENCE at any threshold" };
-    println!("    N = {n:>2}: matrix {size}x{size}, build {build:.3?}; approximate_roots() {total:.3?}, {verdict}");
-    (total, converged)
-}
-
-/// The unit costs behind the refinement stage of `rightmost()`, and how many
-/// Newton starts it makes (a replica of the region filter of `roots_at()` in
-/// `spectrum/mod.rs`): every approximation `mu` with `Re mu >= line - margin`
-/// and `|mu| <= 2 R(line) + 1` starts a Newton iteration on the exact
-/// characteristic matrix, each step one LU solve of `Delta(s)`; each root
-/// found then costs an argument-principle circle (64+ LU solves) and a
-/// residual (SVDs).
-fn refinement_costs(dde: &Dde, window: f64, abscissa: f64, sizes: &[usize]) {
-    let line = abscissa - window - 0.05 * (1.0 + abscissa.abs());
-    let radius = 2.0 * dde.root_radius(line) + 1.0;
-    let margin = 0.1 * (1.0 + line.abs());
-    let mut seen = Vec::new();
-    for &n in sizes.iter().skip(1) {
-        if seen.contains(&n) {
-            continue;
-        }
-        seen.push(n);
-        let approx = collocation::approximate_roots(dde, n).unwrap_or_default();
-        let starts = approx.iter().filter(|mu| mu.re >= line - margin && mu.norm() <= radius).count();
-        println!(
-            "    N = {n:>2}: {starts} Newton starts (of {} approximations) right of {line:.4} within |s| <= {radius:.3}",
-            approx.len()
-        );
-    }
-    let s = designer::spectrum::C64::new(-0.01, 1.0);
-    let reps = 50;
-    let start = Instant::now();
-    for _ in 0..reps {
-        let (delta, slope) = dde.characteristic(black_box(s));
-        black_box(delta.lu().solve(&slope));
-    }
-    let lu = start.elapsed() / reps;
-    let start = Instant::now();
-    let reps = 10;
-    for _ in 0..reps {
-        let (delta, _) = dde.characteristic(black_box(s));
-        black_box(delta.svd(false, false).singular_values.min());
-        for m in std::iter::once(&dde.a0).chain(dde.delayed.iter().map(|(_, a)| a)) {
-            black_box(m.clone().svd(false, false).singular_values.max());
-        }
-    }
-    let svd = start.elapsed() / reps;
-    println!(
-        "    unit costs at d = {}: Delta(s) + LU solve (one Newton step / contour node) {lu:.3?}; \
-         one residual (complex SVD of Delta + real SVDs of A0, A1 for the norms) {svd:.3?}",
-        dde.dim()
-    );
-}
-
-/// 2. One spectrum of the 50-DOF chain (window 0.1).
-fn chain50_spectrum(c: &mut Criterion) {
-    if !selected("chain50_spectrum") {
+/// Group 2: one spectrum (window 0.1) of each chain, by the engine and, up to 50
+/// masses and once, by the baseline engine; the growth exponent of the
+/// time against n; the 50-mass chain's roots against a dense solve.
+fn chain_spectrum(c: &mut Criterion) {
+    if !selected("chain_spectrum") {
         return;
     }
-    let system = chain_closed_loop();
-    let dde = system.to_dde().expect("dde");
-    let options = SpectrumOptions::default();
     let window = 0.1;
-    println!(
-        "[chain50_spectrum] chain of {CHAIN_DOF} unit masses (both ends fixed), P = {CHAIN_P} e1, D = {CHAIN_D} e1, \
-         tau = {CHAIN_TAU}: DDE dimension {}, root radius {:.4}",
-        dde.dim(),
-        dde.root_radius(0.0),
-    );
-    let start = Instant::now();
-    let result = rightmost(&dde, window, &options);
-    let total = start.elapsed();
-    let (abscissa, last) = match &result {
-        Ok(spectrum) => {
-            let roots: usize = spectrum.roots.iter().map(|r| r.multiplicity).sum();
-            println!(
-                "    rightmost(window {window}): nodes {}, matrix_size {}, resolved {}, {} distinct roots \
-                 ({roots} with multiplicity), abscissa {:.6e}; one call {total:.3?}",
-                spectrum.nodes,
-                spectrum.matrix_size,
-                spectrum.resolved,
-                spectrum.roots.len(),
-                spectrum.abscissa(),
-            );
-            for r in spectrum.roots.iter().take(6) {
-                println!("    root {:.6} (x{}), residual {:.1e}", r.s, r.multiplicity, r.residual);
-            }
-            (spectrum.abscissa(), Some(spectrum.nodes))
-        }
-        Err(e) => {
-            println!("    rightmost(window {window}) FAILED after {total:.3?}: {e}");
-            // The line of `roots_right_of()` then came from the estimate;
-            // the rightmost approximate eigenvalue stands in for it here.
-            let n0 = collocation_sizes(&dde, window, &options, 0.0, None)[0];
-            let approx = collocation::approximate_roots(&dde, n0).unwrap_or_default();
-            let radius = dde.root_radius(0.0);
-            let alpha = approx.iter().filter(|s| s.norm() <= radius).map(|s| s.re).fold(f64::NEG_INFINITY, f64::max);
-            (if alpha.is_finite() { alpha } else { 0.0 }, None)
-        }
-    };
-    // Where the time goes: the collocation eigenproblems `rightmost()`
-    // solves, timed on their own against the whole call; the rest is Newton,
-    // residual SVDs and argument-principle circles on the exact 100 x 100
-    // characteristic matrix. Only the smallest size is timed unless
-    // DESIGNER_BENCH_BREAKDOWN is set (the largest one alone can take minutes).
-    let full = std::env::var_os("DESIGNER_BENCH_BREAKDOWN").is_some();
-    let sizes = collocation_sizes(&dde, window, &options, abscissa, last);
-    println!("    collocation sizes N rightmost() goes through, in order: {sizes:?}");
-    let mut eigen = Duration::ZERO;
-    let mut timed: Vec<(usize, Duration, bool)> = Vec::new();
-    for &n in &sizes {
-        if !full && timed.iter().any(|(m, _, _)| *m != n) {
-            println!("    (set DESIGNER_BENCH_BREAKDOWN=1 to time the larger collocation sizes too)");
-            break;
-        }
-        let t = match timed.iter().find(|(m, _, _)| *m == n) {
-            Some(&(_, t, _)) => t,
-            None => {
-                let (t, ok) = timed_collocation(&dde, n);
-                timed.push((n, t, ok));
-                t
-            }
-        };
-        eigen += t;
-        if !timed.iter().any(|(m, _, ok)| *m == n && *ok) {
-            break; // rightmost() stops at the first size whose QR fails
-        }
-    }
-    if full {
-        refinement_costs(&dde, window, abscissa, &sizes);
-    }
-    let rest = if full {
-        "Newton / residual SVDs / argument-principle circles"
-    } else {
-        "the untimed larger eigenproblems, Newton / residual SVDs / argument-principle circles"
-    };
-    println!(
-        "    collocation eigenproblems timed: {eigen:.3?} of the call's {total:.3?} ({:.0}%); the rest ({rest}) {:.3?}",
-        100.0 * eigen.as_secs_f64() / total.as_secs_f64(),
-        total.saturating_sub(eigen),
-    );
-
-    let mut group = c.benchmark_group("chain50_spectrum");
+    let options = SpectrumOptions::default();
+    let mut group = c.benchmark_group("chain_spectrum");
     group.sample_size(10).sampling_mode(SamplingMode::Flat);
-    if result.is_ok() && total <= Duration::from_secs(30) {
-        group.measurement_time(total.mul_f64(12.0).max(Duration::from_secs(3)));
-        group.bench_function("rightmost_w0.1", |b| {
-            b.iter(|| rightmost(black_box(&dde), window, &options).expect("spectrum"));
-        });
-    } else {
+    let mut times: Vec<(usize, f64)> = Vec::new();
+    for n in CHAIN_DOFS {
+        let system = chain_closed_loop(n);
+        let start = Instant::now();
+        let spectrum = rightmost(&system, window, &options).expect("spectrum");
+        let once = start.elapsed();
+        times.push((n, once.as_secs_f64()));
         println!(
-            "    rightmost() is not looped by criterion (failed, or > 30 s per call): the single-shot times above stand"
+            "[chain_spectrum/{n}] {n} masses (DDE dimension {}): {} roots, abscissa {:.6e}, N = {}, operator {}, \
+             resolved {}; one call {once:.3?}",
+            2 * n,
+            count(&spectrum),
+            spectrum.abscissa(),
+            spectrum.nodes,
+            spectrum.matrix_size,
+            spectrum.resolved,
         );
-    }
-    // The largest collocation eigen-decomposition that converges, alone.
-    if let Some(&(n, t, _)) =
-        timed.iter().filter(|(_, t, ok)| *ok && *t <= Duration::from_secs(10)).max_by_key(|(n, _, _)| *n)
-    {
-        // Flat sampling, one iteration per sample (criterion warns that 10
-        // samples need a little more than the target time; that is intended).
-        group.measurement_time(t.mul_f64(9.0).max(Duration::from_secs(3)));
-        group.bench_function(format!("collocation_eigenvalues_N{n}_size{}", dde.dim() * (n + 1)), |b| {
-            b.iter(|| collocation::approximate_roots(black_box(&dde), n).expect("eigenvalues"));
+        if BASELINE_DOFS.contains(&n) {
+            let baseline = SpectrumOptions { engine: Engine::Baseline, ..options };
+            let start = Instant::now();
+            let old = rightmost(&system, window, &baseline);
+            let once_before = start.elapsed();
+            match old {
+                Ok(old) => {
+                    let worst =
+                        old.roots.iter().zip(&spectrum.roots).map(|(a, b)| (a.s - b.s).norm()).fold(0.0, f64::max);
+                    println!(
+                        "    baseline engine: {} roots, N = {}, one call {once_before:.3?} ({:.0} times the engine's); \
+                         largest difference of the roots {worst:.1e}",
+                        count(&old),
+                        old.nodes,
+                        once_before.as_secs_f64() / once.as_secs_f64(),
+                    );
+                }
+                Err(e) => println!("    baseline engine FAILED after {once_before:.3?}: {e}"),
+            }
+        }
+        if n == 50 {
+            let dense = SpectrumOptions { engine: Engine::Dense, ..options };
+            let start = Instant::now();
+            let d = rightmost(&system, window, &dense).expect("dense");
+            let worst = d.roots.iter().zip(&spectrum.roots).map(|(a, b)| (a.s - b.s).norm()).fold(0.0, f64::max);
+            println!(
+                "    dense eigensolve of the same collocation matrix ({0}x{0}): {1} roots in {2:.3?}; largest \
+                 difference of the roots {worst:.1e}",
+                d.matrix_size,
+                count(&d),
+                start.elapsed(),
+            );
+        }
+        group.measurement_time(once.mul_f64(12.0).max(Duration::from_secs(3)));
+        group.bench_function(format!("rightmost_w0.1/{n}"), |b| {
+            b.iter(|| rightmost(black_box(&system), window, &options).expect("spectrum"));
         });
     }
     group.finish();
+    // Least squares of ln t against ln n.
+    let (xs, ys): (Vec<f64>, Vec<f64>) = times.iter().map(|(n, t)| ((*n as f64).ln(), t.ln())).unzip();
+    let (mx, my) = (xs.iter().sum::<f64>() / xs.len() as f64, ys.iter().sum::<f64>() / ys.len() as f64);
+    let slope = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+        / xs.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
+    println!("[chain_spectrum] growth of one call's time against n (single shots, 10 to 200 masses): n^{slope:.2}");
 }
 
 /// 3. The Riccati equation: the DIP's LQR problem and two random ones.
@@ -558,14 +457,5 @@ fn noise_prediction(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(
-    benches,
-    fig6_sweep,
-    chain50_spectrum,
-    riccati,
-    lyapunov_bench,
-    critical,
-    mode_roots,
-    noise_prediction
-);
+criterion_group!(benches, fig6_sweep, chain_spectrum, riccati, lyapunov_bench, critical, mode_roots, noise_prediction);
 criterion_main!(benches);

@@ -68,6 +68,24 @@ fn sweep_draws_fig6_and_agrees_with_roots() {
 }
 
 #[test]
+fn the_sweep_is_the_one_before_issue_15() {
+    // tests/data/fig6_sweep_before_issue15.json: the 301-point sweep of the
+    // designer before the certified continuation (make_fig6_sweep_reference.sh).
+    let path = format!("{}/tests/data/fig6_sweep_before_issue15.json", env!("CARGO_MANIFEST_DIR"));
+    let before: Value = serde_json::from_str(&std::fs::read_to_string(path).expect("reference")).expect("JSON");
+    let now = common::fig6_sweep();
+    let (tau, alpha) = (&now["tau"], &now["curves"][0]["abscissa"]);
+    assert_eq!(tau.as_array().map(Vec::len), Some(301));
+    let mut worst = 0.0_f64;
+    for i in 0..301 {
+        assert_eq!(num(&tau[i]), num(&before["tau"][i]));
+        worst = worst.max((num(&alpha[i]) - num(&before["abscissa"][i])).abs());
+    }
+    println!("largest difference from the sweep before issue 15: {worst:.2e}");
+    assert!(worst <= 1e-10);
+}
+
+#[test]
 fn region_lqr_and_roots_write_their_files() {
     let svg = scratch("fig5.svg", "");
     let v = json(&["region", "--plant", &dip(), "--out", svg.to_str().expect("utf-8"), "--format", "json"]);

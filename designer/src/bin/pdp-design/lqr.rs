@@ -30,8 +30,8 @@ pub fn run(args: &LqrArgs, format: Format) -> Result<(), CliError> {
         .ok_or_else(|| CliError::input(format!("{}: singular mass matrix", args.plant.display())))?;
     let care =
         lqr(&a, &b, &q, &r).map_err(|e| CliError::input(format!("{}: LQR (Eq. 57): {e}", args.plant.display())))?;
-    let abscissa =
-        rightmost(&DelayedSecondOrder::lqr(&loaded.linear, &care.gain), 0.0, &SpectrumOptions::default())?.abscissa();
+    let dde = DelayedSecondOrder::lqr(&loaded.linear, &care.gain).to_dde().map_err(CliError::failed)?;
+    let abscissa = rightmost(&dde, 0.0, &SpectrumOptions::default())?.abscissa();
     if let Some(out) = &args.out {
         let c = ControllerFile {
             plant: loaded.file.name.clone(),
