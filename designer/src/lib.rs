@@ -19,6 +19,7 @@ pub mod chart_svg;
 pub mod closed_loop;
 pub mod critical;
 pub mod dare;
+mod eigen;
 pub mod fully;
 pub mod lyapunov;
 pub mod modal;

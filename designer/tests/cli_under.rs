@@ -38,19 +38,7 @@ fn under_reproduces_eqs_62_to_64() {
 
 #[test]
 fn sweep_draws_fig6_and_agrees_with_roots() {
-    let v = json(&[
-        "sweep",
-        "--plant",
-        &dip(),
-        "--kdp",
-        "13.4,-22.5",
-        "--tau-max",
-        "0.3",
-        "--points",
-        "301",
-        "--format",
-        "json",
-    ]);
+    let v = common::fig6_sweep();
     let tau: Vec<f64> = v["tau"].as_array().expect("tau").iter().map(num).collect();
     let curve = &v["curves"][0];
     let a: Vec<f64> = curve["abscissa"].as_array().expect("abscissa").iter().map(num).collect();
@@ -77,6 +65,24 @@ fn sweep_draws_fig6_and_agrees_with_roots() {
         println!("tau {}: sweep {} roots {}", tau[i], a[i], r["abscissa"]);
         assert!((num(&r["abscissa"]) - a[i]).abs() < 1e-8);
     }
+}
+
+#[test]
+fn the_sweep_is_the_one_before_issue_15() {
+    // tests/data/fig6_sweep_before_issue15.json: the 301-point sweep of the
+    // designer before the certified continuation (make_fig6_sweep_reference.sh).
+    let path = format!("{}/tests/data/fig6_sweep_before_issue15.json", env!("CARGO_MANIFEST_DIR"));
+    let before: Value = serde_json::from_str(&std::fs::read_to_string(path).expect("reference")).expect("JSON");
+    let now = common::fig6_sweep();
+    let (tau, alpha) = (&now["tau"], &now["curves"][0]["abscissa"]);
+    assert_eq!(tau.as_array().map(Vec::len), Some(301));
+    let mut worst = 0.0_f64;
+    for i in 0..301 {
+        assert_eq!(num(&tau[i]), num(&before["tau"][i]));
+        worst = worst.max((num(&alpha[i]) - num(&before["abscissa"][i])).abs());
+    }
+    println!("largest difference from the sweep before issue 15: {worst:.2e}");
+    assert!(worst <= 1e-10);
 }
 
 #[test]
@@ -121,6 +127,16 @@ fn bad_input_of_the_under_actuated_commands() {
         &["--tau 0.25", "not asymptotically stable", "(0.000000, 0.198627)"],
     );
     bad(&["under", "--plant", &dip(), "--kdp", "13.4"], &["--kdp", "2 (m x n)"]);
+    // A delay far beyond the plant's time scale: no bogus abscissa.
+    bad(
+        &["under", "--plant", &dip(), "--kdp", "13.4,-22.5", "--tau", "1e9"],
+        &["--tau 1000000000", "beyond what the spectrum engine resolves", "(0.000000, 0.198627)"],
+    );
+    // A plant too large for the search budget of --optimize (101 unknowns).
+    bad(
+        &["under", "--plant", &plant("chain-100.toml"), "--optimize"],
+        &["--optimize", "chain-100.toml", "101 unknowns", "search budget of 64"],
+    );
     let manipulator = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
     bad(
         &["roots", "--plant", &dip(), "--controller", &manipulator],
@@ -164,11 +180,14 @@ fn noise_predicts_the_steady_state_rms() {
     println!("theta1 rms: PDP {}, LQR {}", theta1(&v, 0), theta1(&v, 1));
     assert!((theta1(&v, 0) / 1.23267e-3 - 1.0).abs() < 1e-4 && (theta1(&v, 1) / 4.31023e-4 - 1.0).abs() < 1e-4);
     assert_eq!((v[0]["velocity"].as_str(), v[1]["velocity"].as_str()), (Some("none"), Some("sensor")));
-    // Latency as an input delay: 5 ms costs the paper's PDP about 6% in
+    // Latency as an input delay (the frequency method; the sampled one takes
+    // only latencies below a tick): 5 ms costs the paper's PDP about 6% in
     // theta1; 20 ms destabilizes the loop.
     let late = |latency: &str| {
         run(&[
             "noise",
+            "--method",
+            "frequency",
             "--plant",
             &dip(),
             "--controller",
@@ -187,7 +206,7 @@ fn noise_predicts_the_steady_state_rms() {
     assert!(String::from_utf8_lossy(&unstable.stderr).contains("not asymptotically stable"));
     let w = at("1e-7", "difference");
     assert!((theta1(&w, 0) / theta1(&v, 0) - 10.0).abs() < 1e-6, "sqrt(P) scaling");
-    assert!((theta1(&w, 1) / 5.7498e-3 - 1.0).abs() < 1e-4, "differenced LQR");
+    assert!((theta1(&w, 1) / 5.7490e-3 - 1.0).abs() < 1e-4, "differenced LQR (the frequency integral: 5.7498e-3)");
 }
 
 #[test]
@@ -212,6 +231,6 @@ fn noise_bad_input() {
     );
     bad(
         &["noise", "--plant", &dip(), "--controller", unstable.to_str().unwrap(), "--position-noise-power", "1e-9"],
-        &["zero-gain.toml", "not asymptotically stable"],
+        &["zero-gain.toml", "sampled loop is not stable"],
     );
 }

@@ -234,7 +234,7 @@ impl SampledLoop {
     /// likely latency).
     pub fn stability(&self) -> Result<Stability, SampledError> {
         let f = &self.nominal.0;
-        let mut eigenvalues = crate::lyapunov::eigenvalues(f).ok_or(SampledError::Eigenvalues(f.nrows()))?;
+        let mut eigenvalues = crate::eigen::eigenvalues(f).ok_or(SampledError::Eigenvalues(f.nrows()))?;
         eigenvalues.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
         let radius = eigenvalues.first().map_or(0.0, |z| z.norm());
         eigenvalues.truncate(8);

@@ -53,7 +53,7 @@ pub fn loop_timing(args: &TimingArgs, tick_s: f64) -> Result<LoopTiming, CliErro
     let latency = args.latency.unwrap_or(0.0);
     if latency >= tick_s {
         return Err(CliError::input(format!(
-            "--latency {latency}: a command that arrives a tick or more after its sample misses its tick; give a latency below {tick_s} s, or --miss-probability"
+            "--latency {latency}: a command that arrives a tick or more after its sample misses its tick; give a latency below {tick_s} s, or --miss-probability (or --method frequency, where a latency is a pure input delay)"
         )));
     }
     let p = args.miss_probability.unwrap_or(0.0);

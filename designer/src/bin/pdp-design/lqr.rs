@@ -18,7 +18,7 @@ use crate::error::CliError;
 use crate::inputs::{load_plant, write_file};
 use crate::loop_args::{EstimatorArg, Knob};
 use crate::loops::loop_timing;
-use crate::output::{print_json, rows};
+use crate::output::{informative, print_json, rows};
 use crate::weights::weights;
 
 #[derive(Serialize)]
@@ -78,7 +78,7 @@ pub fn run(args: &LqrArgs, format: Format) -> Result<(), CliError> {
             dof: n,
             inputs: m,
             note,
-            abscissa: Some(estimator.as_ref().map_or(abscissa, |e| e.decay_rate)),
+            abscissa: Some(informative(estimator.as_ref().map_or(abscissa, |e| e.decay_rate))),
             pdp: None,
             lqr: Some(law),
         };

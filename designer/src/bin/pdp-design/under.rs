@@ -7,7 +7,7 @@ use designer::sampled::{DigitalController, SampledLoop};
 use designer::spectrum::SpectrumOptions;
 use designer::under::design::{TauChoice, UnderActuatedDesign, UnderActuatedError, design_under};
 use designer::under::noise_optimal::{NoiseOptimalError, NoiseOptimized, optimize_noise};
-use designer::under::optimize::{Optimized, optimize};
+use designer::under::optimize::{MAX_UNKNOWNS, Optimized, optimize};
 use designer::under::step1::Step1Error;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -16,7 +16,7 @@ use wire::{ControllerFile, PdpLaw};
 use crate::args::{Format, Objective, TauArg, UnderArgs};
 use crate::error::CliError;
 use crate::inputs::{LoadedPlant, load_plant, write_file};
-use crate::output::{print_json, rows};
+use crate::output::{informative, print_json, rows};
 use crate::weights::weights;
 
 #[derive(Serialize)]
@@ -35,12 +35,21 @@ struct Json {
     critical_delays: Vec<CrossingJson>,
     stable_intervals: Vec<(f64, f64)>,
     stable_interval: Option<(f64, f64)>,
+    best_delay: Option<BestJson>,
     tau: f64,
     abscissa: f64,
     optimized: Option<OptimizedJson>,
     #[serde(skip_serializing_if = "Option::is_none")]
     noise_optimized: Option<NoiseOptimizedJson>,
     controller_file: Option<String>,
+}
+
+/// `--tau auto`: the best delay of the first stable interval, before it is
+/// rounded to the tick grid.
+#[derive(Serialize)]
+struct BestJson {
+    tau: f64,
+    abscissa: f64,
 }
 
 #[derive(Serialize)]
@@ -93,12 +102,20 @@ struct OptimizedJson {
     tau: f64,
     abscissa: f64,
     evaluations: usize,
+    failures: usize,
 }
 
 pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
     let loaded = load_plant(&args.plant)?;
     let (n, m) = (loaded.plant.dof(), loaded.plant.inputs());
     let (q, r) = weights(&args.weights, n, m)?;
+    if args.optimize.is_some() && n * m + 1 > MAX_UNKNOWNS {
+        return Err(CliError::input(format!(
+            "--optimize: {}: Kdp ({m} x {n}) and the delay are {} unknowns, beyond the search budget of {MAX_UNKNOWNS} (Nelder-Mead); give Kdp by Eq. (36) with --kdp, or leave it to Appendix A",
+            args.plant.display(),
+            n * m + 1
+        )));
+    }
     let options = SpectrumOptions::default();
     let (kdp, source) = match (&args.kdp, loaded.file.published.as_ref().and_then(|p| p.kdp.as_ref())) {
         (Some(k), _) => (k.0.clone(), "--kdp".to_owned()),
@@ -120,9 +137,7 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
     let mut d =
         design_under(&loaded.linear, &q, &r, &kdp, tau, args.tau_max, &options).map_err(|e| explain(&args.plant, e))?;
     if tau == TauChoice::Best {
-        let snapped = snap(d.tau, args.tick_rate);
-        d = design_under(&loaded.linear, &q, &r, &kdp, TauChoice::Given(snapped), args.tau_max, &options)
-            .map_err(|e| explain(&args.plant, e))?;
+        d = d.at_delay(&loaded.linear, snap(d.tau, args.tick_rate), &options).map_err(|e| explain(&args.plant, e))?;
     }
     // Undamped: step 1 must leave simple eigenvalues on the imaginary axis;
     // damped (Remark 4): in the open left half plane.
@@ -144,14 +159,18 @@ pub fn run(args: &UnderArgs, format: Format) -> Result<(), CliError> {
         )));
     }
     let interval = d.interval_of_tau();
-    if interval.is_none() || !(d.abscissa < 0.0) {
-        let stable: Vec<String> = d.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+    let stable: Vec<String> = d.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
+    let stable = if stable.is_empty() { "none".to_owned() } else { stable.join(", ") };
+    if !d.resolved {
         return Err(CliError::input(format!(
-            "--tau {}: the loop is not asymptotically stable at this delay (abscissa {:.4}); stable delays up to {} s: {}",
-            d.tau,
-            d.abscissa,
-            args.tau_max,
-            if stable.is_empty() { "none".to_owned() } else { stable.join(", ") }
+            "--tau {}: the delay is beyond what the spectrum engine resolves (the roots near the imaginary axis need more collocation nodes than its limit): no verdict at this delay; stable delays up to {} s: {stable}",
+            d.tau, args.tau_max
+        )));
+    }
+    if interval.is_none() || !(d.abscissa < 0.0) {
+        return Err(CliError::input(format!(
+            "--tau {}: the loop is not asymptotically stable at this delay (abscissa {:.4}); stable delays up to {} s: {stable}",
+            d.tau, d.abscissa, args.tau_max
         )));
     }
     let optimized = (args.optimize == Some(Objective::Decay)).then(|| {
@@ -328,6 +347,7 @@ fn to_json(
             .collect(),
         stable_intervals: d.stable_intervals.clone(),
         stable_interval: interval,
+        best_delay: d.best.map(|(tau, abscissa)| BestJson { tau, abscissa }),
         tau: d.tau,
         abscissa: d.abscissa,
         optimized: optimized.map(|o| OptimizedJson {
@@ -335,6 +355,7 @@ fn to_json(
             tau: o.tau,
             abscissa: o.abscissa,
             evaluations: o.evaluations,
+            failures: o.failures,
         }),
         noise_optimized: None,
         controller_file,
@@ -369,6 +390,12 @@ fn print_text(j: &Json) {
     }
     let intervals: Vec<String> = j.stable_intervals.iter().map(|(a, b)| format!("({a:.6}, {b:.6})")).collect();
     println!("stable delays: {}", intervals.join(", "));
+    if let Some(b) = &j.best_delay {
+        println!(
+            "best delay of the first stable interval: tau = {:.6} s (spectral abscissa {:.6} 1/s), rounded to the tick grid:",
+            b.tau, b.abscissa
+        );
+    }
     println!("tau = {:.6} s: spectral abscissa {:.6} 1/s", j.tau, j.abscissa);
     if let Some(o) = &j.noise_optimized {
         println!(
@@ -393,6 +420,12 @@ fn print_text(j: &Json) {
             o.abscissa / j.abscissa,
             o.evaluations
         );
+        if o.failures > 0 {
+            println!(
+                "  ({} of those spectra could not be computed, even with the engine's retries: scored as the worst points)",
+                o.failures
+            );
+        }
     }
     if let Some(f) = &j.controller_file {
         println!("controller file written: {f}");
@@ -406,7 +439,7 @@ fn controller(loaded: &LoadedPlant, kp: &DMatrix<f64>, kdp: &DMatrix<f64>, tau: 
         dof: loaded.plant.dof(),
         inputs: loaded.plant.inputs(),
         note: format!("pdp-design under, tau = {tau} s (§3.2: P = Kp + Kdp, D = -Kdp)"),
-        abscissa: Some(abscissa),
+        abscissa: Some(informative(abscissa)),
         pdp: Some(PdpLaw { tau_s: tau, position_gain: rows(&(kp + kdp)), delayed_gain: rows(&-kdp) }),
         lqr: None,
     }
