@@ -16,7 +16,7 @@
 #   scripts/bench-noise.sh [--quick] [--plant FILE] [--levels P1,P2,...]
 #       [--timings T1,T2,...] [--timing-level P] [--timing-model FILE]
 #       [--contenders ID,...] [--seeds N] [--duration S] [--out DIR]
-#       [--no-recordings]
+#       [--no-recordings] [--publish docs/NAME.md]
 #
 # Timings: wall, ideal, replay, model:SCALE[:no-jitter|:no-misses|:no-stalls|
 # :no-lost], misses:P, each optionally @LEVEL (see `noise-study plan --help`).
@@ -25,14 +25,17 @@
 # machine's timing at 0.5, 1, 2 and 5 times and without each ingredient; at
 # 1e-10 random misses from 1e-5 to 1e-2. --quick (at most 6 min): levels
 # 1e-10 and 1e-8, 2 seeds, 5 s. Interrupt it at any time: running it again
-# with the same flags skips every finished run.
+# with the same flags skips every finished run. --publish copies the
+# report and its figures into docs/, stamped with the date, the commit and
+# this command.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-noise: $*" >&2; exit 2; }
 
-quick= plant=plants/dip-cart.toml levels= timings= timing_level= model= contenders= seeds= duration= out= recordings=yes
+invocation="scripts/bench-noise.sh $*"
+quick= publish= plant=plants/dip-cart.toml levels= timings= timing_level= model= contenders= seeds= duration= out= recordings=yes
 while [ $# -gt 0 ]; do
     case "$1" in --quick|--no-recordings|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -47,6 +50,7 @@ while [ $# -gt 0 ]; do
         --duration) duration=$2; shift 2;;
         --out) out=$2; shift 2;;
         --no-recordings) recordings=; shift;;
+        --publish) publish=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
@@ -152,4 +156,5 @@ fi
 if command -v rsvg-convert >/dev/null 2>&1; then
     for svg in "$out"/*.svg; do [ -f "$svg" ] && rsvg-convert -b white "$svg" -o "${svg%.svg}.png"; done
 fi
+[ -z "$publish" ] || scripts/lib/publish-report.sh "$out" "$publish" "$invocation"
 echo "bench-noise: done in $((SECONDS - started)) s; open $out/report.md" >&2
