@@ -12,7 +12,7 @@ figures=${doc%.md}
 mkdir -p "$(dirname "$doc")" "$figures"
 for f in "$dir"/*.svg "$dir"/*.png; do [ -f "$f" ] && cp "$f" "$figures/"; done
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
-dirty=$([ -z "$(git status --porcelain 2>/dev/null)" ] || echo ", with uncommitted changes")
+dirty=$([ -z "$(git status --porcelain -- . ':!docs' ':!out' 2>/dev/null)" ] || echo ", with uncommitted changes")
 machine="$(nproc) CPUs, $(awk '/MemTotal/ { printf "%.0f GB", $2 / 1048576 }' /proc/meminfo), $(uname -sr)"
 {
     echo "<!-- Written by scripts/bench-noise.sh --publish; do not edit by hand. -->"

@@ -133,9 +133,18 @@ impl LoopTiming {
     /// A timing model's at `scale`, for a tick of `tick_s`: the latency
     /// distribution as `points` equally likely latencies (its quantiles at
     /// the midpoints), a latency of a tick or more counted as a miss, and
-    /// the model's misses; its stalls are not modelled.
+    /// the model's misses; its stalls are not modelled. Commands arrive in
+    /// order, so a command late by k ticks more than its own also makes the
+    /// k commands after it miss: each miss counts `1 + E[k]` times (over
+    /// the lateness quantiles), as if those misses were independent.
     pub fn of_model(model: &TimingModel, scale: f64, tick_s: f64, points: usize) -> Self {
-        let p = model.misses.as_ref().map_or(0.0, |m| (m.probability * scale).min(1.0));
+        let p = model.misses.as_ref().map_or(0.0, |m| {
+            let forced: f64 = (0..points)
+                .map(|i| (m.late_by_us.quantile((i as f64 + 0.5) / points as f64) * 1e-6 * scale / tick_s).floor())
+                .sum::<f64>()
+                / points as f64;
+            (m.probability * scale * (1.0 + forced)).min(1.0)
+        });
         let each = (1.0 - p) / points as f64;
         let (mut latencies, mut miss_probability) = (Vec::new(), p);
         for i in 0..points {

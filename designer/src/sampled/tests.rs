@@ -64,3 +64,22 @@ fn second_moment_matches_the_kronecker_solve() {
     let unstable = [Mode { probability: 0.7, f: &a, g: &g }, Mode { probability: 0.3, f: &b, g: &g }];
     assert!(second_moment(&unstable, &w).is_none(), "0.7 · 0.25 + 0.3 · 4 > 1");
 }
+
+/// A timing model's misses, with the misses that a command late by more
+/// than a tick forces on the next ones (in-order arrivals): late by 1.5
+/// ticks forces one, by 2.5 ticks two.
+#[test]
+fn a_model_counts_the_misses_a_late_command_forces() {
+    use wire::timing_model::{Distribution, Misses, TimingModel};
+    let model = |late_us: f64| TimingModel {
+        note: String::new(),
+        latency_us: Distribution::constant(100.0),
+        misses: Some(Misses { probability: 0.01, late_by_us: Distribution::constant(late_us) }),
+        stalls: None,
+    };
+    for (late_us, scale, want) in [(500.0, 1.0, 0.01), (1500.0, 1.0, 0.02), (2500.0, 1.0, 0.03), (1500.0, 2.0, 0.08)] {
+        let t = LoopTiming::of_model(&model(late_us), scale, 1e-3, 16);
+        assert!((t.miss_probability - want).abs() < 1e-15, "late by {late_us} us at {scale}x: {}", t.miss_probability);
+        assert!(t.latencies.iter().all(|&(_, l)| (l - 1e-4 * scale).abs() < 1e-15));
+    }
+}

@@ -10,7 +10,10 @@
 //!   stalls that lost any; 16 when none did);
 //! - outside bursts, for each tick's command: its latency from the tick's
 //!   start if it arrived in its tick (the latency quantiles), else a miss
-//!   (the miss probability, and the quantiles of how late it came).
+//!   (the miss probability, and the quantiles of how late it came). A
+//!   miss that the previous command's lateness forces (that one came only
+//!   after this tick had ended) is not a draw of its own: the synthesis
+//!   makes it again from the in-order arrivals, so the fit leaves it out.
 
 use wire::timing_model::{Distribution, Misses, Stalls, TimingModel};
 
@@ -88,6 +91,15 @@ impl Samples {
         }
         for j in 0..ticks {
             if in_burst[j as usize] {
+                continue;
+            }
+            // Commands arrive in order: when command j - 1 came only after
+            // tick j had ended, command j could not have been on time. Its
+            // miss follows from that one's, as the synthesis makes it follow
+            // (an arrival is never before the previous one); counting it
+            // here too would count the burst twice.
+            let previous = j.checked_sub(1).and_then(|i| arrival[i as usize]);
+            if previous.is_some_and(|at| at >= (j + 1) * period) {
                 continue;
             }
             self.considered += 1;

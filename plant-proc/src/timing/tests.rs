@@ -56,6 +56,27 @@ fn model() -> TimingModel {
     }
 }
 
+/// A command more than a tick late makes the next one miss too (arrivals
+/// are in order): the synthesis doubles the misses, and the fit, which
+/// leaves out the misses a late predecessor forces, gives back the model's
+/// probability of a miss of its own.
+#[test]
+fn misses_forced_by_a_late_predecessor_are_not_counted_twice() {
+    let ticks = 200_000;
+    let late = TimingModel {
+        misses: Some(Misses { probability: 0.02, late_by_us: Distribution::constant(1500.0) }),
+        stalls: None,
+        ..model()
+    };
+    let trace = synthesize(&late, 1.0, Ingredients::ALL, 1000, ticks, 5);
+    let missed = trace.state_counts()[1] as f64 / ticks as f64;
+    assert!((missed - 0.04).abs() < 0.004, "every miss forces one more: {missed}");
+    let misses = fit(&[&trace], String::new()).misses.expect("misses");
+    let sd = (0.02 * 0.98 / ticks as f64).sqrt();
+    assert!((misses.probability - 0.02).abs() < 4.0 * sd, "{}", misses.probability);
+    assert!((misses.late_by_us.median() - 1500.0).abs() < 1.0, "{:?}", misses.late_by_us);
+}
+
 /// Scale 0 is the ideal schedule: every command at the start of its tick.
 #[test]
 fn synthesis_at_scale_zero_is_ideal() {
