@@ -61,15 +61,17 @@ step "beyond the paper: a PDP designed for sensor noise (Kdp and tau for the lea
 # tuned for the least predicted angle RMS under this machine's timing
 # (timing/this-machine.toml, scripts/fit-timing.sh: latency jitter and
 # missed commands as a jump-linear system).
-for plant in dip-cart manipulator; do
-    step "$plant: LQR on a filtered derivative and on a Kalman filter, tuned for this machine's timing"
-    [ "$plant" = dip-cart ] || "$PDP" lqr --plant plants/$plant.toml --out controllers/$plant-lqr.toml
-    for estimator in filtered kalman; do
-        name=$([ $estimator = filtered ] && echo lqr-filtered || echo lqg)
-        "$PDP" lqr --plant plants/$plant.toml --estimator $estimator --timing-model timing/this-machine.toml \
-            --out controllers/$plant-$name.toml
-    done
-done
+step "dip-cart: LQR on a filtered derivative and on a Kalman filter, tuned for this machine's timing"
+"$PDP" lqr --plant plants/dip-cart.toml --estimator filtered --timing-model timing/this-machine.toml \
+    --out controllers/dip-cart-lqr-filtered.toml
+"$PDP" lqr --plant plants/dip-cart.toml --estimator kalman --timing-model timing/this-machine.toml \
+    --out controllers/dip-cart-lqg.toml
+step "manipulator: LQR, and LQR on a filtered derivative and on a Kalman filter, tuned for this machine's timing"
+"$PDP" lqr --plant plants/manipulator.toml --out controllers/manipulator-lqr.toml
+"$PDP" lqr --plant plants/manipulator.toml --estimator filtered --timing-model timing/this-machine.toml \
+    --out controllers/manipulator-lqr-filtered.toml
+"$PDP" lqr --plant plants/manipulator.toml --estimator kalman --timing-model timing/this-machine.toml \
+    --out controllers/manipulator-lqg.toml
 
 step "Fig. 5: the feasible region of Eq. (36)"
 "$PDP" region --plant plants/dip-cart.toml --out out/fig5.svg

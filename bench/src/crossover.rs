@@ -17,6 +17,9 @@ pub struct Crossing {
     pub predicted: Option<f64>,
     /// The probability where the runs have PDP overtake it.
     pub measured: Option<f64>,
+    /// Whether, at the first probability on or past `measured`, the two
+    /// θ1 intervals (95%) overlap: the runs do not separate them there.
+    pub tied: bool,
 }
 
 /// The first `p` where `d` (PDP's log RMS less the rival's) turns from
@@ -48,6 +51,10 @@ pub fn crossings(inputs: &Inputs) -> Vec<Crossing> {
         let c = inputs.analysis.cell(i, level, k)?;
         if predicted { c.predicted.as_ref()?.0.first().copied() } else { Some(c.position_rms.first()?.mean) }
     };
+    let interval = |i: usize, k: usize| {
+        let e = inputs.analysis.cell(i, level, k)?.position_rms.first()?;
+        Some((e.mean - e.half_width, e.mean + e.half_width))
+    };
     let mut out = Vec::new();
     for pdp in (0..s.contenders.len()).filter(|&k| s.contenders[k].is_pdp()) {
         for rival in
@@ -62,12 +69,15 @@ pub fn crossings(inputs: &Inputs) -> Vec<Crossing> {
                     })
                     .collect()
             };
-            out.push(Crossing {
-                pdp,
-                rival,
-                predicted: first_crossing(&curve(true)),
-                measured: first_crossing(&curve(false)),
-            });
+            let measured = first_crossing(&curve(false));
+            let tied =
+                measured.and_then(|at| misses.iter().find(|&&(_, p)| p >= at * (1.0 - 1e-9))).is_some_and(|&(i, _)| {
+                    match (interval(i, pdp), interval(i, rival)) {
+                        (Some(a), Some(b)) => a.0 <= b.1 && b.0 <= a.1,
+                        _ => false,
+                    }
+                });
+            out.push(Crossing { pdp, rival, predicted: first_crossing(&curve(true)), measured, tied });
         }
     }
     out

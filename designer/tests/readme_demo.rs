@@ -145,7 +145,7 @@ fn the_sweeps_zero_crossing_is_the_critical_delay() {
 
 /// The demo's commands that write controller files (scripts/demo.sh), with
 /// the file each writes.
-const WRITERS: [(&str, &str); 5] = [
+const WRITERS: [(&str, &str); 11] = [
     (
         "fully --plant plants/manipulator.toml --tau 0.1 --modal-kp=-200,-240 --modal-kdp=80,100",
         "manipulator-paper.toml",
@@ -154,6 +154,27 @@ const WRITERS: [(&str, &str); 5] = [
     ("under --plant plants/dip-cart.toml --kdp 13.4,-22.5 --tau 0.14", "dip-cart-pdp-paper.toml"),
     ("under --plant plants/dip-cart.toml --tau auto --optimize", "dip-cart-pdp-optimized.toml"),
     ("lqr --plant plants/dip-cart.toml", "dip-cart-lqr.toml"),
+    (
+        "under --plant plants/dip-cart.toml --kdp 13.4,-22.5 --tau 0.14 --optimize noise --decay-margin 1",
+        "dip-cart-pdp-noise.toml",
+    ),
+    (
+        "lqr --plant plants/dip-cart.toml --estimator filtered --timing-model timing/this-machine.toml",
+        "dip-cart-lqr-filtered.toml",
+    ),
+    (
+        "lqr --plant plants/dip-cart.toml --estimator kalman --timing-model timing/this-machine.toml",
+        "dip-cart-lqg.toml",
+    ),
+    ("lqr --plant plants/manipulator.toml", "manipulator-lqr.toml"),
+    (
+        "lqr --plant plants/manipulator.toml --estimator filtered --timing-model timing/this-machine.toml",
+        "manipulator-lqr-filtered.toml",
+    ),
+    (
+        "lqr --plant plants/manipulator.toml --estimator kalman --timing-model timing/this-machine.toml",
+        "manipulator-lqg.toml",
+    ),
 ];
 
 #[test]
@@ -168,7 +189,10 @@ fn demo_commands_regenerate_the_controller_files_byte_for_byte() {
         let squeezed = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(squeezed(&demo).contains(&squeezed(&line)), "scripts/demo.sh no longer runs `{line}`");
         let out = dir.join(file);
-        let mut args: Vec<String> = command.split(' ').map(|a| a.replace("plants/", &repo("plants/"))).collect();
+        let mut args: Vec<String> = command
+            .split(' ')
+            .map(|a| a.replace("plants/", &repo("plants/")).replace("timing/", &repo("timing/")))
+            .collect();
         args.extend(["--out".to_owned(), out.display().to_string()]);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = common::run(&args);

@@ -239,13 +239,14 @@ fn crossover(md: &mut String, inputs: &Inputs) {
         let _ = writeln!(md, "| {} |", row.join(" | "));
     }
     let _ = writeln!(md);
-    for Crossing { pdp, rival, predicted, measured } in crossings(inputs) {
+    for Crossing { pdp, rival, predicted, measured, tied } in crossings(inputs) {
         let show = |p: Option<f64>, how: &str| {
             p.map_or(format!("not within the probabilities {how}"), |p| format!("at p = {p:.2e} {how}"))
         };
+        let tie = if tied { " (where their θ1 intervals still overlap: the runs do not separate them)" } else { "" };
         let _ = writeln!(
             md,
-            "- {} overtakes {} {}, and {}.",
+            "- {} overtakes {} {}, and {}{tie}.",
             s.contenders[pdp].label,
             s.contenders[rival].label,
             show(predicted, "by the prediction"),
