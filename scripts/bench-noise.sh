@@ -156,5 +156,7 @@ fi
 if command -v rsvg-convert >/dev/null 2>&1; then
     for svg in "$out"/*.svg; do [ -f "$svg" ] && rsvg-convert -b white "$svg" -o "${svg%.svg}.png"; done
 fi
+# The verdict on the terminal (the report's first section, up to the next).
+awk '/^## Verdict/ { on = 1 } on && /^## / && !/^## Verdict/ { exit } on' "$out/report.md"
 [ -z "$publish" ] || scripts/lib/publish-report.sh "$out" "$publish" "$invocation"
 echo "bench-noise: done in $((SECONDS - started)) s; open $out/report.md" >&2
