@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# Loop latency, jitter and rate of the stack against the raw iceoryx2 floor,
-# in one invocation: at each rate, alternately, the raw three-hop chain
-# (raw-chain: the stack's messages, topics and wake-ups, no control work) and
-# the full stack in wall mode (the paper's PDP on the pendulum, sensor noise
-# 1e-9), REPEATS times each. Prints p50, p99, p99.9 and max loop-closure
-# latency, deadline misses and CPU per process (medians over the repeats),
-# the ratio stack / raw, then lockstep throughput (ticks per second) of the
-# raw chain and of the stack without and with the recorder. Results also in
-# DIR/results.json.
+# Loop latency, jitter and rate of the stack against the raw iceoryx2 chain
+# and the operating system's floor, in one invocation: at each rate, in
+# turn, the floor (raw-chain floor: three processes woken in turn by futexes
+# in shared memory, no iceoryx2), the raw three-hop chain (raw-chain: the
+# stack's messages, topics and wake-ups, no control work) and the full stack
+# in wall mode (the paper's PDP on the pendulum, sensor noise 1e-9), REPEATS
+# times each. Prints p50, p99, p99.9 and max loop-closure latency, deadline
+# misses and CPU per process (medians over the repeats), the ratios stack /
+# floor, raw / floor and stack / raw, then lockstep throughput (ticks per
+# second) of the floor, the raw chain and the stack without and with the
+# recorder. Results also in DIR/results.json.
 #
 #   scripts/bench-latency.sh [--rates 1000,2000,5000,10000] [--duration S]
 #       [--repeats N] [--pin CPUS|none] [--rt] [--out DIR]
@@ -18,7 +20,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
 rates=1000,2000,5000,10000 duration=10 repeats=3 pin=none rt= out=out/bench-latency
@@ -65,6 +67,10 @@ raw() { # raw NAME PACE RATE SECONDS
     "$PDP_BIN/pdp-domain" clean --domain "$domain" >/dev/null 2>&1 || true
     [ "$status" = 0 ] || { cat "$out/$name.source.log" >&2; exit 1; }
 }
+floor() { # floor NAME PACE RATE SECONDS
+    "${place[@]}" "$PDP_BIN/raw-chain" floor --pace "$2" --rate "$3" --duration "$4" $rt \
+        --summary "$out/$1.json" 2> "$out/$1.source.log" || { cat "$out/$1.source.log" >&2; exit 1; }
+}
 stack() { # stack NAME MODE RATE SECONDS RECORD
     PDP_BIN="$PDP_BIN" "${place[@]}" scripts/run-stack.sh --plant plants/dip-cart.toml \
         --controller controllers/dip-cart-pdp-paper.toml --mode "$2" --rate "$3" --duration "$4" --initial 0,0 \
@@ -73,17 +79,19 @@ stack() { # stack NAME MODE RATE SECONDS RECORD
 }
 
 IFS=, read -ra rate_list <<< "$rates"
-runs=$(( ${#rate_list[@]} * repeats * 2 + 9 ))
-echo "bench-latency: ${#rate_list[@]} rates x $repeats repeats x (raw, stack) of $duration s, then 9 lockstep runs; pin $pin${rt:+, --rt}: $runs runs, about $(awk -v n="$runs" -v d="$duration" 'BEGIN { printf "%.0f", n * (d + 1.5) / 60 + 0.5 }') min" >&2
+runs=$(( ${#rate_list[@]} * repeats * 3 + 12 ))
+echo "bench-latency: ${#rate_list[@]} rates x $repeats repeats x (floor, raw, stack) of $duration s, then 12 lockstep runs; pin $pin${rt:+, --rt}: $runs runs, about $(awk -v n="$runs" -v d="$duration" 'BEGIN { printf "%.0f", n * (d + 1.5) / 60 + 0.5 }') min" >&2
 for rate in "${rate_list[@]}"; do
     for i in $(seq "$repeats"); do
-        step "$rate Hz, repeat $i: raw chain, then stack"
+        step "$rate Hz, repeat $i: floor, raw chain, then stack"
+        floor "floor-$rate-$i" wall "$rate" "$duration"
         raw "raw-$rate-$i" wall "$rate" "$duration"
         stack "stack-$rate-$i" wall "$rate" "$duration" none
     done
 done
-step "lockstep throughput: raw chain, stack, stack with the recorder (3 each, 1 kHz ticks, $duration s of simulated time)"
+step "lockstep throughput: floor, raw chain, stack, stack with the recorder (3 each, 1 kHz ticks, $duration s of simulated time)"
 for i in 1 2 3; do
+    floor "lockstep-floor-$i" lockstep 1000 "$duration"
     raw "lockstep-raw-$i" lockstep 1000 "$duration"
     stack "lockstep-stack-$i" lockstep 1000 "$duration" none
     stack "lockstep-recorder-$i" lockstep 1000 "$duration" "save:$out/lockstep-recorder-$i.rrd"

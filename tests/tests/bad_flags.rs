@@ -105,6 +105,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         refused("pdp-domain", &[action, "--domain", "../x"], "pdp-domain: --domain", "not allowed");
     }
     refused("raw-chain", &["--domain", "a b", "forward"], "raw-chain: --domain", "not allowed");
+    refused("raw-chain", &["floor", "--rate", "0"], "raw-chain: --rate 0", "must be positive");
     for (script, args, want) in [
         ("soak.sh", vec!["--duration", "x"], "soak: --duration x"),
         ("soak.sh", vec!["--rate", "0"], "soak: --rate 0"),

@@ -15,6 +15,7 @@
 pub mod args;
 pub mod cleanup;
 mod domain;
+pub mod futex;
 pub mod handshake;
 pub mod message;
 pub mod nodes;

@@ -6,8 +6,11 @@
 //! on), `answer` for controller-proc (a zero command). The source measures
 //! what plant-proc measures: the time from publishing a sample to the
 //! command's publish stamp, wake lateness and deadline misses, and writes a
-//! summary (`--summary`). `scripts/bench-latency.sh` runs it beside the stack.
+//! summary (`--summary`). `raw-chain floor` is the same chain with no
+//! iceoryx2 at all (futexes in shared memory): the operating system's
+//! floor. `scripts/bench-latency.sh` runs both beside the stack.
 
+mod floor;
 mod source;
 
 use std::process::ExitCode;
@@ -40,6 +43,10 @@ enum Role {
     Forward,
     /// Answers each sample with a zero command (controller-proc's place).
     Answer,
+    /// The operating system's floor: the same three hops, paced and timed
+    /// as `source` does, over futex words in shared memory between this
+    /// process and two forked children, without iceoryx2.
+    Floor(source::SourceArgs),
 }
 
 /// How the source paces the chain.
@@ -68,6 +75,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
     let start = Instant::now();
     match &cli.role {
         Role::Source(args) => source::run(args, &domain, silence.startup),
+        Role::Floor(args) => floor::run(args),
         Role::Forward => {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
             let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;

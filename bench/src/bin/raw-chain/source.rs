@@ -18,18 +18,18 @@ use crate::Pace;
 pub struct SourceArgs {
     /// Ticks per second.
     #[arg(long, default_value_t = 1000)]
-    rate: u32,
+    pub rate: u32,
     /// Seconds to run.
     #[arg(long, default_value_t = 10.0)]
-    duration: f64,
+    pub duration: f64,
     #[arg(long, value_enum, default_value_t = Pace::Wall)]
-    pace: Pace,
+    pub pace: Pace,
     /// SCHED_FIFO and mlockall, where permitted.
     #[arg(long)]
-    rt: bool,
+    pub rt: bool,
     /// Summary file (JSON).
     #[arg(long)]
-    summary: Option<PathBuf>,
+    pub summary: Option<PathBuf>,
 }
 
 /// What `--summary` holds: plant-proc's timing block and miss counts.
@@ -48,25 +48,35 @@ struct Ends {
     commands: Inlet<Command>,
 }
 
-pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), Failure> {
+/// The run's tick count, after checking the flags.
+pub fn ticks(args: &SourceArgs) -> Result<u64, Failure> {
     if args.rate == 0 || !(args.duration.is_finite() && args.duration > 0.0) {
         return Err(Failure::input(format!(
             "--rate {} --duration {}: both must be positive",
             args.rate, args.duration
         )));
     }
-    let ticks = (args.duration * f64::from(args.rate)).round() as u64;
+    Ok((args.duration * f64::from(args.rate)).round() as u64)
+}
+
+/// Timer slack, and `--rt` where asked.
+pub fn prepare(args: &SourceArgs) {
+    os::minimize_timer_slack();
+    if args.rt {
+        let r = os::try_realtime(80);
+        wire::say!("raw-chain: --rt: SCHED_FIFO {:?}, mlockall {:?}", r.fifo, r.locked);
+    }
+}
+
+pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), Failure> {
+    let ticks = ticks(args)?;
     let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
     let ends = Ends {
         commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
         samples: bus.outlet(MEASUREMENT).map_err(Failure::failed)?,
     };
     await_stack(&bus, Expected { extra_measurement_subscribers: 0 }, startup).map_err(Failure::failed)?;
-    os::minimize_timer_slack();
-    if args.rt {
-        let r = os::try_realtime(80);
-        wire::say!("raw-chain: --rt: SCHED_FIFO {:?}, mlockall {:?}", r.fifo, r.locked);
-    }
+    prepare(args);
     let mut stats = RunStats::new(2, 1, 0);
     let started = os::monotonic_ns();
     let (misses, late) = match args.pace {
@@ -76,12 +86,25 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     let mut end = StateSample::new(ticks, 0, &[0.0; 2], &[0.0; 2]);
     end.flags = FLAG_END_OF_RUN;
     ends.samples.publish(end).map_err(Failure::failed)?;
+    let mode = match args.pace {
+        Pace::Wall => "raw-wall",
+        Pace::Lockstep => "raw-lockstep",
+    };
+    report(args, mode, ticks, (misses, late), &stats, started)
+}
+
+/// Prints the run's line and writes `--summary`.
+pub fn report(
+    args: &SourceArgs,
+    mode: &'static str,
+    ticks: u64,
+    (misses, late): (u64, u64),
+    stats: &RunStats,
+    started: u64,
+) -> Result<(), Failure> {
     let wall_s = (os::monotonic_ns() - started) as f64 * 1e-9;
     let summary = Summary {
-        mode: match args.pace {
-            Pace::Wall => "raw-wall",
-            Pace::Lockstep => "raw-lockstep",
-        },
+        mode,
         rate_hz: args.rate,
         ticks,
         deadline_misses: misses,
@@ -89,7 +112,7 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
         timing: stats.timing(os::usage(), wall_s),
     };
     wire::say!(
-        "raw-chain: {ticks} ticks in {wall_s:.2} s ({:.0} ticks/s); latency p50 {:.1} us, p99 {:.1} us; {misses} misses",
+        "raw-chain: {mode}: {ticks} ticks in {wall_s:.2} s ({:.0} ticks/s); latency p50 {:.1} us, p99 {:.1} us; {misses} misses",
         ticks as f64 / wall_s,
         summary.timing.loop_latency.p50_us,
         summary.timing.loop_latency.p99_us
@@ -163,6 +186,7 @@ fn lockstep(ends: &Ends, stats: &mut RunStats, ticks: u64, silence: Duration) ->
     Ok((0, 0))
 }
 
-fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
+/// Sleeps to an absolute deadline (a signal ends the run).
+pub fn sleep_until(deadline_ns: u64) -> Result<(), Failure> {
     os::pace_until_ns(deadline_ns).then_some(()).ok_or_else(|| Failure::failed("terminated by a signal"))
 }

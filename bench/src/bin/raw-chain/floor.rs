@@ -1,0 +1,130 @@
+//! `raw-chain floor`: what the operating system needs to wake three
+//! processes in turn, with no iceoryx2. The source and two forked children
+//! pass a message of the stack's sizes (a state sample on the first two
+//! hops, a command on the way back) through futex words in shared memory
+//! (`wire::bus::futex`), each blocking until its word changes; the source
+//! paces and times the chain exactly as `raw-chain source` does.
+
+use std::time::Duration;
+
+use plant_proc::stats::RunStats;
+use wire::bus::futex::{SharedHops, fork, wait_child};
+use wire::bus::message::{Command, StateSample};
+use wire::bus::os;
+use wire::cli::Failure;
+
+use crate::Pace;
+use crate::source::{SourceArgs, prepare, report, sleep_until, ticks};
+
+/// The message that ends the chain (each child passes it on, then exits).
+const STOP: u32 = u32::MAX;
+
+/// How long a child waits for its next message before it gives up.
+const SILENCE: Duration = Duration::from_secs(5);
+
+/// Words of a state sample and of a command, as the stack's hops carry them.
+fn words<T>() -> usize {
+    std::mem::size_of::<T>().div_ceil(8)
+}
+
+/// A child: copies each message of hop `from` onto hop `to` until STOP (0),
+/// or until `from` is silent for [`SILENCE`] (1).
+fn relay(hops: &SharedHops, from: usize, to: usize, words: usize) -> i32 {
+    let mut buffer = [0u64; 32];
+    let mut seen = 0;
+    loop {
+        let next = hops.hop(from).wait_past(seen, SILENCE);
+        if next == seen {
+            return 1;
+        }
+        seen = next;
+        hops.hop(from).read(&mut buffer[..words]);
+        hops.hop(to).put(next, &buffer[..words]);
+        if next == STOP {
+            return 0;
+        }
+    }
+}
+
+pub fn run(args: &SourceArgs) -> Result<(), Failure> {
+    let ticks = ticks(args)?;
+    if ticks >= u64::from(STOP) {
+        return Err(Failure::input(format!("--duration {}: too many ticks for the floor's counters", args.duration)));
+    }
+    let hops = SharedHops::new(3).map_err(Failure::failed)?;
+    let children = [
+        fork(|| relay(&hops, 0, 1, words::<StateSample>())).map_err(Failure::failed)?,
+        fork(|| relay(&hops, 1, 2, words::<Command>())).map_err(Failure::failed)?,
+    ];
+    prepare(args);
+    let mut stats = RunStats::new(2, 1, 0);
+    let started = os::monotonic_ns();
+    let counts = match args.pace {
+        Pace::Wall => wall(&hops, &mut stats, args.rate, ticks),
+        Pace::Lockstep => lockstep(&hops, &mut stats, ticks),
+    };
+    hops.hop(0).put(STOP, &[]);
+    let statuses = children.map(wait_child);
+    let counts = counts?;
+    if statuses.iter().any(|s| *s != Some(0)) {
+        return Err(Failure::failed(format!("a relay of the floor did not end cleanly: {statuses:?}")));
+    }
+    let mode = match args.pace {
+        Pace::Wall => "floor-wall",
+        Pace::Lockstep => "floor-lockstep",
+    };
+    report(args, mode, ticks, counts, &stats, started)
+}
+
+/// Publishes sample `k` (message k + 1); returns its stamp.
+fn publish(hops: &SharedHops, k: u64) -> u64 {
+    hops.hop(0).put(k as u32 + 1, &[k; 32][..words::<StateSample>()])
+}
+
+/// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
+fn wall(hops: &SharedHops, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
+    let period = 1_000_000_000 / u64::from(rate);
+    let t0 = os::monotonic_ns() + period;
+    let mut published = vec![0u64; ticks as usize];
+    let (mut misses, mut late, mut answered) = (0, 0, 0u32);
+    sleep_until(t0)?;
+    published[0] = publish(hops, 0);
+    for k in 0..ticks {
+        let deadline = t0 + (k + 1) * period;
+        sleep_until(deadline)?;
+        let woke = os::monotonic_ns();
+        stats.woke(woke.saturating_sub(deadline));
+        let (sequence, arrival) = hops.hop(2).latest();
+        let mut on_time = false;
+        if sequence != answered {
+            answered = sequence;
+            let seq = u64::from(sequence) - 1;
+            let is_late = arrival >= t0 + (seq + 1) * period;
+            late += u64::from(is_late);
+            stats.command(seq, arrival.saturating_sub(published[seq as usize]), is_late);
+            on_time = seq == k && !is_late;
+        }
+        misses += u64::from(!on_time);
+        if k + 1 < ticks {
+            published[k as usize + 1] = publish(hops, k + 1);
+        }
+    }
+    Ok((misses, late))
+}
+
+/// The next sample as soon as the command of this one is back.
+fn lockstep(hops: &SharedHops, stats: &mut RunStats, ticks: u64) -> Result<(u64, u64), Failure> {
+    for k in 0..ticks {
+        if os::termination_requested() {
+            return Err(Failure::failed("terminated by a signal"));
+        }
+        let sent = publish(hops, k);
+        let want = k as u32 + 1;
+        let back = hops.hop(2);
+        if back.wait_past(want - 1, SILENCE) != want {
+            return Err(Failure::failed(format!("no command for tick {k} within {:.1} s", SILENCE.as_secs_f64())));
+        }
+        stats.command(k, back.latest().1.saturating_sub(sent), false);
+    }
+    Ok((0, 0))
+}

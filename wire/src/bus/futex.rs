@@ -1,0 +1,150 @@
+//! The operating system's floor under a wake-up: words in an anonymous
+//! shared mapping that one process sets and another sleeps on with a futex
+//! (`futex(2)`: `FUTEX_WAIT` while the word still holds the value the
+//! sleeper last saw, `FUTEX_WAKE` after a store), and `fork` to share the
+//! mapping with child processes. No iceoryx2, no busy-waiting. Used by
+//! `raw-chain floor`, the benchmark of what waking three processes in turn
+//! costs without any middleware; with [`super::os`], the only module that
+//! calls libc.
+#![allow(unsafe_code)]
+
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::time::Duration;
+
+/// A futex word and the payload and stamp that go with it, one per hop.
+#[repr(C)]
+pub struct Hop {
+    /// The number of the last message put on the hop (0: none yet).
+    pub sequence: AtomicU32,
+    /// When the producer stored it (monotonic ns).
+    pub stamp_ns: AtomicU64,
+    /// The message's bytes, copied by the producer before the store.
+    pub payload: [AtomicU64; 32],
+}
+
+/// `hops` hops in memory shared with the children of [`fork`].
+pub struct SharedHops {
+    base: *mut Hop,
+    hops: usize,
+}
+
+impl SharedHops {
+    /// An anonymous shared mapping of `hops` zeroed hops.
+    pub fn new(hops: usize) -> std::io::Result<Self> {
+        let len = hops * std::mem::size_of::<Hop>();
+        // SAFETY: a fresh anonymous mapping; zeroed memory is a valid Hop
+        // (atomics of zero).
+        let base = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                len,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            )
+        };
+        if base == libc::MAP_FAILED {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(Self { base: base.cast(), hops })
+    }
+
+    /// Hop `i`.
+    pub fn hop(&self, i: usize) -> &Hop {
+        assert!(i < self.hops, "hop {i} of {}", self.hops);
+        // SAFETY: in the mapping, which lives as long as self; Hop is all
+        // atomics, so shared references across processes are sound.
+        unsafe { &*self.base.add(i) }
+    }
+}
+
+impl Drop for SharedHops {
+    fn drop(&mut self) {
+        // SAFETY: the mapping made in `new`, unmapped once.
+        unsafe { libc::munmap(self.base.cast(), self.hops * std::mem::size_of::<Hop>()) };
+    }
+}
+
+impl Hop {
+    /// Puts message `sequence` with `payload` on the hop and wakes its
+    /// sleeper; returns the store's stamp.
+    pub fn put(&self, sequence: u32, payload: &[u64]) -> u64 {
+        for (slot, v) in self.payload.iter().zip(payload) {
+            slot.store(*v, Ordering::Relaxed);
+        }
+        let now = super::os::monotonic_ns();
+        self.stamp_ns.store(now, Ordering::Relaxed);
+        self.sequence.store(sequence, Ordering::Release);
+        // SAFETY: FUTEX_WAKE on a word of the shared mapping.
+        unsafe { libc::syscall(libc::SYS_futex, self.sequence.as_ptr(), libc::FUTEX_WAKE, 1, 0, 0, 0) };
+        now
+    }
+
+    /// Sleeps until the hop holds a message other than `seen`, or `timeout`
+    /// passes; returns the sequence it holds then.
+    pub fn wait_past(&self, seen: u32, timeout: Duration) -> u32 {
+        let deadline = super::os::monotonic_ns() + timeout.as_nanos() as u64;
+        loop {
+            let now = self.sequence.load(Ordering::Acquire);
+            let clock = super::os::monotonic_ns();
+            if now != seen || clock >= deadline {
+                return now;
+            }
+            let left = deadline - clock;
+            let ts =
+                libc::timespec { tv_sec: (left / 1_000_000_000) as libc::time_t, tv_nsec: (left % 1_000_000_000) as _ };
+            // SAFETY: FUTEX_WAIT on a word of the shared mapping; it
+            // returns at once if the word no longer holds `seen`.
+            unsafe {
+                libc::syscall(
+                    libc::SYS_futex,
+                    self.sequence.as_ptr(),
+                    libc::FUTEX_WAIT,
+                    seen,
+                    &ts as *const libc::timespec,
+                    0,
+                    0,
+                )
+            };
+        }
+    }
+
+    /// The last message's number and stamp.
+    pub fn latest(&self) -> (u32, u64) {
+        let sequence = self.sequence.load(Ordering::Acquire);
+        (sequence, self.stamp_ns.load(Ordering::Relaxed))
+    }
+
+    /// The payload's first `out.len()` words.
+    pub fn read(&self, out: &mut [u64]) {
+        for (o, slot) in out.iter_mut().zip(&self.payload) {
+            *o = slot.load(Ordering::Relaxed);
+        }
+    }
+}
+
+/// Runs `child` in a forked child process, which exits with its status;
+/// returns the child's PID. Call it before any thread is started.
+pub fn fork(child: impl FnOnce() -> i32) -> std::io::Result<libc::pid_t> {
+    // SAFETY: the caller is single-threaded (documented); the child runs
+    // `child` and leaves by `_exit`, never returning into the parent's code.
+    match unsafe { libc::fork() } {
+        -1 => Err(std::io::Error::last_os_error()),
+        0 => {
+            let status = child();
+            // SAFETY: ends the child without running the parent's exit hooks.
+            unsafe { libc::_exit(status) }
+        }
+        pid => Ok(pid),
+    }
+}
+
+/// Waits for child `pid` to end; its exit status, or `None` if it did not
+/// end normally.
+pub fn wait_child(pid: libc::pid_t) -> Option<i32> {
+    let mut status = 0;
+    // SAFETY: waits for our own child.
+    let rc = unsafe { libc::waitpid(pid, &mut status, 0) };
+    (rc == pid && libc::WIFEXITED(status)).then(|| libc::WEXITSTATUS(status))
+}
