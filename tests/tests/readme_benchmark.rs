@@ -42,9 +42,11 @@ fn figures(text: &str) -> Vec<String> {
     let mut rest = text;
     while let Some(at) = rest.find('×') {
         rest = &rest[at..];
-        if let Some(close) = rest.find(')').filter(|&c| rest[..c].contains(" to ")) {
-            out.push(rest[..=close].to_owned());
-        }
+        // `×2.36 (2.30 to 2.43)`: a factor and its interval, nothing else.
+        let factor = rest.find(')').map(|c| &rest[..=c]).filter(|f| {
+            f.contains(" (") && f.contains(" to ") && f.chars().all(|c| c.is_ascii_digit() || "×.e- ()to".contains(c))
+        });
+        out.extend(factor.map(str::to_owned));
         rest = &rest['×'.len_utf8()..];
     }
     out
@@ -68,6 +70,6 @@ fn the_readme_quotes_the_published_reports() {
 
 #[test]
 fn figures_are_read_as_a_report_prints_them() {
-    let got = figures("θ1 3.88e-4 and 1e-10, ratio 0.996 / 1.008; ×2.36 (2.30 to 2.43), 36 times, v0.36.");
+    let got = figures("θ1 3.88e-4 and 1e-10, ratio 0.996 / 1.008; ×2.36 (2.30 to 2.43), 42×, and (so on to x), v0.36.");
     assert_eq!(got, ["3.88e-4", "1e-10", "0.996", "1.008", "×2.36 (2.30 to 2.43)"]);
 }
