@@ -74,7 +74,7 @@ pub fn describe(t: &LoopTiming) -> String {
     format!(
         "{jitter}{}",
         if t.miss_probability > 0.0 {
-            format!(", {} of commands missing their tick", t.miss_probability)
+            format!(", {:.3e} of commands missing their tick", t.miss_probability)
         } else {
             String::new()
         }
