@@ -89,6 +89,16 @@ impl<'a> Search<'a> {
         Ok(SampledLoop::new(self.plant, &c, rate_hz, self.latency_s)?.stability()?.radius < 1.0)
     }
 
+    /// Narrows a stable rate `good` and an unstable one `bad` to within
+    /// 1e-4 of `good` by bisection; the final pair.
+    fn bisect(&mut self, mut good: f64, mut bad: f64) -> Result<(f64, f64), SampledError> {
+        while (good - bad).abs() > 1e-4 * good {
+            let mid = 0.5 * (good + bad);
+            if self.stable(mid)? { good = mid } else { bad = mid }
+        }
+        Ok((good, bad))
+    }
+
     fn bound(&self, stable_hz: f64, unstable_hz: Option<f64>) -> RateBound {
         RateBound { stable_hz, unstable_hz, evaluations: self.evaluations }
     }
@@ -144,12 +154,9 @@ pub fn lowest_stable_rate(
             break;
         }
     }
-    if let Some(mut low) = bad {
-        while (good - low) > 1e-4 * good {
-            let mid = 0.5 * (good + low);
-            if search.stable(mid)? { good = mid } else { low = mid }
-        }
-        bad = Some(low);
+    if let Some(low) = bad {
+        let (g, b) = search.bisect(good, low)?;
+        (good, bad) = (g, Some(b));
     }
     Ok(search.bound(good, bad))
 }
@@ -196,9 +203,6 @@ pub fn first_stable_rate(
             return Err(RateError::NeverStable(TOP_HZ));
         }
     }
-    while (good - bad) > 1e-4 * good {
-        let mid = 0.5 * (good + bad);
-        if search.stable(mid)? { good = mid } else { bad = mid }
-    }
+    let (good, bad) = search.bisect(good, bad)?;
     Ok(search.bound(good, Some(bad)))
 }
