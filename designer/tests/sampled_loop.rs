@@ -272,5 +272,8 @@ fn dropped_commands_match_a_monte_carlo_run() {
     println!(
         "LQR, 1% of commands dropped: theta1 rms predicted {want:.5e}, Monte Carlo {measured:.5e} (no drops {ideal:.5e})"
     );
-    assert!((measured / want - 1.0).abs() < 0.05, "{measured} vs {want}");
+    // Deterministic (seeded): 0.85% off, as the README says; the ideal
+    // loop's figure, 1.9% off, would fail both checks.
+    assert!((measured / want - 1.0).abs() < 0.0086, "{measured} vs {want}");
+    assert!((measured / ideal - 1.0).abs() > 2.0 * (measured / want - 1.0).abs(), "the drops must show: {ideal}");
 }
