@@ -16,26 +16,29 @@
 #       --rate HZ --duration S --initial q1,q2,... [--noise-power P] \
 #       [--velocity-noise-power P] [--noise-sample-time S] [--seed N] \
 #       [--domain D] [--summary FILE] [--window-start S] [--trace FILE] [--velocity sensor|difference] \
-#       [--saturation U] [--label TEXT] [--rt] [--cpu CPUS] \
+#       [--saturation U] [--label TEXT] [--rt] [--placement none|one|split] [--cpu CPUS] \
+#       [--wake-path futex|fd-poll|timed-wait] \
 #       [--watchdog TICKS] [--safe-state zero|hold] [--after-trip resume|stay] \
 #       [--restart controller,noise] [--max-restarts N] [--input-limit U] \
 #       [--fault-nan-from TICK] [--timing-trace FILE] [--replay FILE] \
 #       [--record save:FILE.rrd|stream:FILE.rrd|connect[:URL]|spawn|none]
 #
 # --mode replay --replay FILE: lockstep under a timing trace (recorded with
-# --timing-trace, or made by pdp-timing synth).
+# --timing-trace, or made by pdp-timing synth). --placement puts the
+# processes on CPUs (scripts/lib/placement.sh; default one, the measured
+# best); --cpu CPUS puts every process on those instead.
 #
 # Binaries: $PDP_BIN if set (the tests use their own build), else the release
 # build, brought up to date first.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "run-stack: $*" >&2; exit 2; }
 
 plant= controller= mode= rate= duration= initial=
 noise=0 vnoise=0 sample_time= seed=1 domain="run-$$" summary= window= trace=
-velocity=sensor saturation= label= rt= cpu= record=none restart= max_restarts=3
+velocity=sensor saturation= label= rt= cpu= placement= wake= record=none restart= max_restarts=3
 plant_flags=() # plant-proc's watchdog and validation flags, passed through
 fault=() # controller-proc's fault injection
 while [ $# -gt 0 ]; do
@@ -60,6 +63,8 @@ while [ $# -gt 0 ]; do
         --label) label=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --cpu) cpu=$2; shift 2;;
+        --placement) placement=$2; shift 2;;
+        --wake-path) wake=$2; shift 2;;
         --watchdog|--safe-state|--after-trip|--input-limit|--timing-trace|--replay) plant_flags+=("$1=$2"); shift 2;;
         --fault-nan-from) fault=("$1=$2"); shift 2;;
         --record) record=$2; shift 2;;
@@ -72,8 +77,15 @@ done
 for v in plant controller mode rate duration initial; do
     [ -n "${!v}" ] || die "--$v is required (see --help)"
 done
-case "$cpu" in
-    *[!0-9,-]*) die "--cpu $cpu: a CPU list for taskset -c (0, 1, 0-1)";;
+source "$root/scripts/lib/placement.sh"
+if [ -z "$placement" ]; then
+    case "$mode" in wall) placement=$DEFAULT_WALL_PLACEMENT;; *) placement=$DEFAULT_LOCKSTEP_PLACEMENT;; esac
+fi
+why=$(placement_error "$placement"); [ -z "$why" ] || die "$why"
+if [ -n "$cpu" ]; then why=$(cpu_error "$cpu") || true; [ -z "$why" ] || die "$why"; fi
+case "$wake" in
+    ""|futex|fd-poll|timed-wait) ;;
+    *) die "--wake-path $wake: use futex, fd-poll or timed-wait";;
 esac
 for n in ${restart//,/ }; do
     case "$n" in controller|noise) ;; *) die "--restart $restart: a list of controller and noise (controller,noise)";; esac
@@ -120,11 +132,13 @@ on_signal() { echo "run-stack: interrupted: stopping the set" >&2; interrupted=1
 interrupted=0
 trap on_signal INT TERM
 
-place=()
-[ -z "$cpu" ] || place=(taskset -c "$cpu")
+# Each process pins itself (--cpu, checked against the CPUs that exist).
+cpu_of() { local c=${cpu:-$(placement_cpu "$placement" "$1")}; [ -z "$c" ] || echo "--cpu $c"; }
 start() { # name, command...
     local name=$1; shift
-    cmd_of[$name]=$(printf '%q ' "${place[@]}" "$@")
+    local role=relay
+    case "$name" in plant) role=clock;; recorder) role=recorder;; esac
+    cmd_of[$name]="$(printf '%q ' "$@") $(cpu_of "$role")"
     names+=("$name")
     spawn "$name"
 }
@@ -138,7 +152,7 @@ restart_due() {
     [ -n "$state" ] && [ "$state" != Z ] # the plant runs (a zombie has ended)
 }
 
-common=(--domain "$domain")
+common=(--domain "$domain" ${wake:+--wake-path "$wake"})
 wait_rec=
 if [ ${#rec_args[@]} -gt 0 ]; then
     start recorder "$PDP_BIN/recorder" "${rec_args[@]}" --plant "$plant" --controller "$controller" --rate "$rate" \

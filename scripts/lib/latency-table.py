@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 """Tables of scripts/bench-latency.sh: medians over repeats of the operating
-system's floor, the raw iceoryx2 chain and the stack at each rate, their
-ratios, and lockstep throughput; also DIR/results.json.
+system's floor and, per wake path, the raw iceoryx2 chain and the stack at
+each rate, their ratios, and lockstep throughput; also DIR/results.json.
 
-    latency-table.py DIR RATES REPEATS SETTING
+    latency-table.py DIR RATES REPEATS WAKE_PATHS SETTING
 """
 import json
 import re
 import statistics
 import sys
 
-out, rates, repeats, setting = sys.argv[1], [int(r) for r in sys.argv[2].split(",")], int(sys.argv[3]), sys.argv[4]
+out, rates, repeats = sys.argv[1], [int(r) for r in sys.argv[2].split(",")], int(sys.argv[3])
+wakes, setting = sys.argv[4].split(","), sys.argv[5]
+KINDS = ["floor"] + [f"{k}-{w}" for w in wakes for k in ("raw", "stack")]
 KEYS = ["p50_us", "p99_us", "p999_us", "max_us"]
 CPU = re.compile(r"^(\S+): end of run: .* cpu ([0-9.]+) s over ([0-9.]+) s")
 
@@ -32,7 +34,7 @@ def figures(kind, rate, i):
     if kind == "floor":
         ticks, misses = s["ticks"], s["deadline_misses"]
         cpu = {"floor-source": 100 * t["usage"]["cpu_s"] / t["wall_s"]}
-    elif kind == "raw":
+    elif kind.startswith("raw"):
         ticks, misses = s["ticks"], s["deadline_misses"]
         cpu = {**relay_cpu(f"{name}.forward.log"), **relay_cpu(f"{name}.answer.log")}
         cpu["raw-source"] = 100 * t["usage"]["cpu_s"] / t["wall_s"]
@@ -53,34 +55,40 @@ def median_row(rows):
     return m
 
 
-results = {"setting": setting, "repeats": repeats, "rates": {}, "lockstep_ticks_per_s": {}}
+results = {"setting": setting, "wake_paths": wakes, "repeats": repeats, "rates": {}, "lockstep_ticks_per_s": {}}
 print(f"\nloop-closure latency, medians over {repeats} runs ({setting}); misses in % of ticks; CPU in % of one core")
-print(f"{'rate':>6} {'':11} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7}  CPU per process")
+print(f"{'rate':>6} {'':22} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7}  CPU per process")
 for rate in rates:
     entry = {}
-    for kind in ["floor", "raw", "stack"]:
+    for kind in KINDS:
         entry[kind] = median_row([figures(kind, rate, i) for i in range(1, repeats + 1)])
         e = entry[kind]
         cpu = ", ".join(f"{p} {v:.1f}" for p, v in e["cpu_pct"].items())
-        print(f"{rate:>6} {kind:11} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f} {e['miss_pct']:7.2f}  {cpu}")
-    for label, (a, b) in {"stack/floor": ("stack", "floor"), "raw/floor": ("raw", "floor"), "stack/raw": ("stack", "raw")}.items():
-        entry[label] = r = {k: entry[a][k] / entry[b][k] for k in KEYS}
-        print(f"{rate:>6} {label:11} {r['p50_us']:8.2f} {r['p99_us']:8.2f} {r['p999_us']:9.2f} {r['max_us']:8.2f}")
+        print(f"{rate:>6} {kind:22} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f} {e['miss_pct']:7.2f}  {cpu}")
+    for w in wakes:
+        pairs = {"stack/floor": ("stack", "floor"), "raw/floor": ("raw", "floor"), "stack/raw": ("stack", "raw")}
+        for label, (a, b) in pairs.items():
+            ka, kb = (k if k == "floor" else f"{k}-{w}" for k in (a, b))
+            entry[f"{label} {w}"] = r = {k: entry[ka][k] / entry[kb][k] for k in KEYS}
+            print(f"{rate:>6} {label + ' ' + w:22} {r['p50_us']:8.2f} {r['p99_us']:8.2f} {r['p999_us']:9.2f} {r['max_us']:8.2f}")
     results["rates"][rate] = entry
-for kind in ["floor", "raw", "stack"]:
+for kind in KINDS:
     ok = [r for r in rates if results["rates"][r][kind]["miss_pct"] < 1.0]
     best = max(ok) if ok else None
     results[f"highest_rate_under_1pct_misses_{kind}"] = best
     print(f"highest rate with under 1% misses, {kind}: {best if best else 'none of ' + str(rates)} Hz")
 
 print("\nlockstep throughput (ticks per second; median and all runs):")
-for kind, label in [("floor", "floor"), ("raw", "raw chain"), ("stack", "stack"), ("recorder", "stack with the recorder")]:
+lockstep = [("floor", "floor")]
+for w in wakes:
+    lockstep += [(f"raw-{w}", f"raw chain, {w}"), (f"stack-{w}", f"stack, {w}"), (f"recorder-{w}", f"stack + recorder, {w}")]
+for kind, label in lockstep:
     rates_seen = []
     for i in (1, 2, 3):
         s = json.load(open(f"{out}/lockstep-{kind}-{i}.json"))
-        ticks = s["ticks"] if kind in ("floor", "raw") else s["outcome"]["ticks"]
+        ticks = s["ticks"] if kind.startswith(("floor", "raw")) else s["outcome"]["ticks"]
         rates_seen.append(ticks / s["timing"]["wall_s"])
     results["lockstep_ticks_per_s"][kind] = {"median": statistics.median(rates_seen), "runs": rates_seen}
-    print(f"  {label:24} {statistics.median(rates_seen):8.0f}   ({', '.join(f'{v:.0f}' for v in rates_seen)})")
+    print(f"  {label:30} {statistics.median(rates_seen):8.0f}   ({', '.join(f'{v:.0f}' for v in rates_seen)})")
 json.dump(results, open(f"{out}/results.json", "w"), indent=2)
 print(f"\nwrote {out}/results.json")

@@ -106,6 +106,54 @@ fn flags_of_the_launcher_and_the_domain_tool() {
     }
     refused("raw-chain", &["--domain", "a b", "forward"], "raw-chain: --domain", "not allowed");
     refused("raw-chain", &["floor", "--rate", "0"], "raw-chain: --rate 0", "must be positive");
+    refused(
+        "raw-chain",
+        &["floor", "--relay-cpu", "9999"],
+        "raw-chain: --relay-cpu 9999: CPU 9999",
+        "does not exist here",
+    );
+    for (script, args, want) in [
+        (
+            "bench-latency.sh",
+            vec!["--placement", "spread"],
+            "bench-latency: --placement spread: use one of: none one split",
+        ),
+        (
+            "bench-latency.sh",
+            vec!["--wake-paths", "futex,poll"],
+            "bench-latency: --wake-paths futex,poll: poll is not one of",
+        ),
+    ] {
+        refused(script, &args, want, "");
+    }
+}
+
+/// Wake paths, placements and CPUs (`wire::bus::args`): an unknown name or
+/// a CPU this machine does not have stops every bus program and the
+/// launcher with one line, before anything joins a domain.
+#[test]
+fn wake_paths_placements_and_cpus_are_checked() {
+    for program in ["noise-proc", "raw-chain"] {
+        let args = ["--domain=t-bad-wake", "--wake-path", "eventfd"];
+        let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
+        refused(program, &args, &format!("{program}: "), "eventfd");
+        let args = ["--domain=t-bad-cpu", "--cpu", "9999"];
+        let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
+        refused(program, &args, &format!("{program}: --cpu 9999: CPU 9999 does not exist here"), "may use CPUs");
+        let args = ["--domain=t-bad-cpu", "--cpu", "1-0"];
+        let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
+        refused(program, &args, &format!("{program}: --cpu 1-0: range 1-0 runs backwards"), "");
+    }
+    for (args, want) in [
+        (vec!["--placement", "spread"], "run-stack: --placement spread: use one of: none one split"),
+        (vec!["--wake-path", "eventfd"], "run-stack: --wake-path eventfd: use futex, fd-poll or timed-wait"),
+        (vec!["--cpu", "9999"], "run-stack: --cpu 9999: CPU 9999 does not exist here"),
+    ] {
+        let out = launcher_refusing(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with(want) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+    }
     for (script, args, want) in [
         ("soak.sh", vec!["--duration", "x"], "soak: --duration x"),
         ("soak.sh", vec!["--rate", "0"], "soak: --rate 0"),

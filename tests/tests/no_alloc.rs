@@ -19,7 +19,7 @@ use plant_proc::timing::TraceHeader;
 use plant_proc::watchdog::{AfterTrip, SafeState};
 use wire::bus::message::StateSample;
 use wire::bus::port::MEASUREMENT;
-use wire::bus::{Bus, Domain};
+use wire::bus::{Bus, Domain, WakePath};
 use wire::law::{ControlLaw, DelayRounding};
 use wire::{ControllerFile, PlantFile};
 
@@ -103,41 +103,44 @@ fn the_per_tick_steps_do_not_allocate() {
 }
 
 /// Publish, notify, wait and drain on a real iceoryx2 topic, in a domain of
-/// this test's own. Waiting and draining allocate nothing. Publishing makes
-/// exactly one allocation per sample, inside iceoryx2 0.10: every loan wraps
-/// the chunk's shared state in a new `Arc`
+/// this test's own, on every wake path. Waiting and draining allocate
+/// nothing. Publishing makes exactly one allocation per sample, inside
+/// iceoryx2 0.10: every loan wraps the chunk's shared state in a new `Arc`
 /// (`port/details/chunk_mut_shared_state.rs`, `ChunkMutSharedState::new`),
 /// and `send_copy` loans too. The test pins that count, so a change either
 /// way is seen.
 #[test]
 fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
-    let domain = Domain::new(&format!("t{}-noalloc", std::process::id())).expect("domain");
-    let (seen, publish, receive) = {
-        let bus = Bus::join(&domain, "noalloc").expect("bus");
-        let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
-        let outlet = bus.outlet(MEASUREMENT).expect("outlet");
-        let mut seen = 0u64;
-        let (mut publish, mut receive) = (0, 0);
-        for k in 0..1100u64 {
-            let sample = StateSample::new(k, k * 1_000_000, &[0.1, 0.2], &[0.0, 0.0]);
-            let p = allocations_in(|| {
-                outlet.publish(sample).expect("publish");
-            });
-            let r = allocations_in(|| {
-                inlet.wait(std::time::Duration::from_millis(100)).expect("wait");
-                inlet.drain(|s| seen += s.seq).expect("drain");
-            });
-            if k >= 100 {
-                publish += p;
-                receive += r; // after start-up
+    for wake in [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait] {
+        let name = format!("t{}-noalloc-{}", std::process::id(), wake.name());
+        let domain = Domain::new(&name).expect("domain").with_wake_path(wake);
+        let (seen, publish, receive) = {
+            let bus = Bus::join(&domain, "noalloc").expect("bus");
+            let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
+            let outlet = bus.outlet(MEASUREMENT).expect("outlet");
+            let mut seen = 0u64;
+            let (mut publish, mut receive) = (0, 0);
+            for k in 0..1100u64 {
+                let sample = StateSample::new(k, k * 1_000_000, &[0.1, 0.2], &[0.0, 0.0]);
+                let p = allocations_in(|| {
+                    outlet.publish(sample).expect("publish");
+                });
+                let r = allocations_in(|| {
+                    assert!(inlet.wait(std::time::Duration::from_millis(100)).expect("wait"), "woken");
+                    inlet.drain(|s| seen += s.seq).expect("drain");
+                });
+                if k >= 100 {
+                    publish += p;
+                    receive += r; // after start-up
+                }
             }
-        }
-        (seen, publish, receive)
-    };
-    // Clean up first, so that a failing assertion leaves nothing behind.
-    let left = wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup");
-    assert!(left.is_empty(), "{left:?}");
-    assert_eq!(seen, (0..1100).sum::<u64>(), "every sample arrived");
-    assert_eq!(receive, 0, "waiting and draining allocated {receive} times in 1000 rounds");
-    assert_eq!(publish, 1000, "publishing: {publish} allocations for 1000 samples (iceoryx2's loan makes one each)");
+            (seen, publish, receive)
+        };
+        // Clean up first, so that a failing assertion leaves nothing behind.
+        let left = wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup");
+        assert!(left.is_empty(), "{wake:?}: {left:?}");
+        assert_eq!(seen, (0..1100).sum::<u64>(), "{wake:?}: every sample arrived");
+        assert_eq!(receive, 0, "{wake:?}: waiting and draining allocated {receive} times in 1000 rounds");
+        assert_eq!(publish, 1000, "{wake:?}: publishing: {publish} allocations for 1000 samples (one per loan)");
+    }
 }

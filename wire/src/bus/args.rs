@@ -1,9 +1,11 @@
-//! The flags every process of the stack shares.
+//! The flags every process of the stack shares: the domain, the silence
+//! limits, the wake path and the CPUs.
 
 use std::time::Duration;
 
 use super::relay::Silence;
-use super::{DEFAULT_DOMAIN, Domain};
+use super::wake::WakePath;
+use super::{DEFAULT_DOMAIN, Domain, os};
 use crate::cli::Failure;
 
 /// `--domain` and the silence limits.
@@ -19,12 +21,25 @@ pub struct BusArgs {
     /// Seconds the input may stay silent once running.
     #[arg(long, default_value_t = 5.0, value_name = "S")]
     pub silence_timeout: f64,
+    /// How inlets sleep until notified (every process of a run should use
+    /// the same; `scripts/bench-latency.sh --wake-paths` compares them).
+    #[arg(long, value_enum, default_value_t = WakePath::default(), value_name = "NAME")]
+    pub wake_path: WakePath,
+    /// Run on these CPUs only (`0`, `1`, `0,1`, `0-1`); default: wherever
+    /// the scheduler puts it.
+    #[arg(long, value_name = "LIST")]
+    pub cpu: Option<String>,
 }
 
 impl BusArgs {
-    /// The validated domain.
+    /// The validated domain and its wake path; pins the process to
+    /// `--cpu` first, so a bad flag stops it before it joins anything.
     pub fn domain(&self) -> Result<Domain, Failure> {
-        Domain::new(&self.domain).map_err(Failure::Input)
+        if let Some(list) = &self.cpu {
+            let cpus = cpu_list(list, &os::allowed_cpus()).map_err(Failure::Input)?;
+            os::pin_to_cpus(&cpus).map_err(|e| Failure::input(format!("--cpu {list}: {e}")))?;
+        }
+        Ok(Domain::new(&self.domain).map_err(Failure::Input)?.with_wake_path(self.wake_path))
     }
 
     /// The validated silence limits.
@@ -42,4 +57,52 @@ pub fn seconds(flag: &str, s: f64) -> Result<Duration, Failure> {
         return Err(Failure::input(format!("{flag} {s}: must be a positive number of seconds")));
     }
     Ok(Duration::from_secs_f64(s))
+}
+
+/// The CPUs of `--cpu LIST` (numbers and ranges `A-B`, comma-separated),
+/// each one of `allowed`.
+pub fn cpu_list(list: &str, allowed: &[usize]) -> Result<Vec<usize>, String> {
+    let have = || match (allowed.first(), allowed.last()) {
+        (Some(first), Some(last)) if last - first + 1 == allowed.len() => format!("{first}-{last}"),
+        _ => format!("{allowed:?}"),
+    };
+    let bad = |why: String| format!("--cpu {list}: {why}");
+    let mut cpus = Vec::new();
+    for part in list.split(',') {
+        let (from, to) = part.split_once('-').unwrap_or((part, part));
+        let number =
+            |s: &str| s.trim().parse::<usize>().map_err(|_| bad(format!("{part:?} is not a CPU number or range")));
+        let (from, to) = (number(from)?, number(to)?);
+        if from > to {
+            return Err(bad(format!("range {part} runs backwards")));
+        }
+        for cpu in from..=to {
+            if !allowed.contains(&cpu) {
+                return Err(bad(format!("CPU {cpu} does not exist here (this process may use CPUs {})", have())));
+            }
+            if !cpus.contains(&cpu) {
+                cpus.push(cpu);
+            }
+        }
+    }
+    Ok(cpus)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cpu_list;
+
+    #[test]
+    fn cpu_lists_take_numbers_and_ranges_of_existing_cpus() {
+        let two = [0, 1];
+        assert_eq!(cpu_list("0", &two), Ok(vec![0]));
+        assert_eq!(cpu_list("1,0", &two), Ok(vec![1, 0]));
+        assert_eq!(cpu_list("0-1", &two), Ok(vec![0, 1]));
+        assert_eq!(cpu_list("0,0-1", &two), Ok(vec![0, 1]));
+        let missing = cpu_list("0,2", &two).expect_err("CPU 2");
+        assert_eq!(missing, "--cpu 0,2: CPU 2 does not exist here (this process may use CPUs 0-1)");
+        for bad in ["", "x", "1-0", "0,", "-1", "0-"] {
+            assert!(cpu_list(bad, &two).expect_err(bad).starts_with(&format!("--cpu {bad}: ")), "{bad}");
+        }
+    }
 }

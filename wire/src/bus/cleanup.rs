@@ -35,8 +35,8 @@ fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
 }
 
 /// Removes what dead processes of `domain` left behind and then the domain's
-/// management segment (which iceoryx2 keeps by design). Refuses while a
-/// process of the domain is alive. Returns the files that remain (none on
+/// management segment (which iceoryx2 keeps by design), then any file of the
+/// domain still there. Refuses while a process of the domain is alive. Returns the files that remain (none on
 /// success).
 pub fn remove_leftovers(domain: &Domain) -> Result<Vec<PathBuf>, BusError> {
     let config = domain.config();
@@ -64,5 +64,11 @@ pub fn remove_leftovers(domain: &Domain) -> Result<Vec<PathBuf>, BusError> {
     // the condition iceoryx2 states for removing the management segment.
     unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) }
         .map_err(|e| BusError::new("remove management segment", e))?;
+    // iceoryx2 removes a dead node's event connections as its own service
+    // type names them; a node of the other wake path's type leaves its
+    // connections behind. No process of the domain is alive: they go too.
+    for file in files_of(domain) {
+        let _ = std::fs::remove_file(file);
+    }
     Ok(files_of(domain))
 }

@@ -1,7 +1,10 @@
 //! Domains: `--domain NAME` on every program maps to the iceoryx2 prefix
-//! `NAME_`, so stacks (and parallel tests) never see each other.
+//! `NAME_`, so stacks (and parallel tests) never see each other. A domain's
+//! processes are woken by its [`WakePath`].
 
 use iceoryx2::prelude::{Config, FileName, SemanticString};
+
+use super::wake::WakePath;
 
 /// The domain used when none is given.
 pub const DEFAULT_DOMAIN: &str = "pdp";
@@ -12,7 +15,10 @@ pub const DEFAULT_DOMAIN: &str = "pdp";
 /// `/dev/shm` and `/tmp/iceoryx2`; so is `_`, which ends the prefix, so that
 /// no domain's prefix starts another's.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Domain(String);
+pub struct Domain {
+    name: String,
+    wake: WakePath,
+}
 
 impl Domain {
     /// Validates `name`.
@@ -27,17 +33,27 @@ impl Domain {
         if !name.starts_with(|c: char| c.is_ascii_alphanumeric()) {
             return Err(format!("--domain {name:?}: must start with a letter or a digit"));
         }
-        Ok(Self(name.to_owned()))
+        Ok(Self { name: name.to_owned(), wake: WakePath::default() })
+    }
+
+    /// This domain, its inlets woken by `wake`.
+    pub fn with_wake_path(self, wake: WakePath) -> Self {
+        Self { wake, ..self }
     }
 
     /// The name.
     pub fn name(&self) -> &str {
-        &self.0
+        &self.name
+    }
+
+    /// How this process's inlets sleep.
+    pub fn wake_path(&self) -> WakePath {
+        self.wake
     }
 
     /// The iceoryx2 prefix of this domain's files: `NAME_`.
     pub fn prefix(&self) -> String {
-        format!("{}_", self.0)
+        format!("{}_", self.name)
     }
 
     /// The iceoryx2 configuration of this domain: the defaults with this

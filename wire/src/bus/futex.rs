@@ -70,15 +70,27 @@ impl Hop {
     /// Puts message `sequence` with `payload` on the hop and wakes its
     /// sleeper; returns the store's stamp.
     pub fn put(&self, sequence: u32, payload: &[u64]) -> u64 {
+        let now = self.store(sequence, payload);
+        self.wake();
+        now
+    }
+
+    /// The first half of [`Self::put`]: stores the message and its stamp
+    /// (nobody is woken yet); returns the stamp.
+    pub fn store(&self, sequence: u32, payload: &[u64]) -> u64 {
         for (slot, v) in self.payload.iter().zip(payload) {
             slot.store(*v, Ordering::Relaxed);
         }
         let now = super::os::monotonic_ns();
         self.stamp_ns.store(now, Ordering::Relaxed);
         self.sequence.store(sequence, Ordering::Release);
+        now
+    }
+
+    /// The second half of [`Self::put`]: wakes the sleeper.
+    pub fn wake(&self) {
         // SAFETY: FUTEX_WAKE on a word of the shared mapping.
         unsafe { libc::syscall(libc::SYS_futex, self.sequence.as_ptr(), libc::FUTEX_WAKE, 1, 0, 0, 0) };
-        now
     }
 
     /// Sleeps until the hop holds a message other than `seen`, or `timeout`

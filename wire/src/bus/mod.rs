@@ -4,6 +4,8 @@
 //!
 //! - [`message`]: the message types, `#[repr(C)]`, fixed capacity.
 //! - [`port`]: the topics and their two ends, [`Outlet`] and [`Inlet`].
+//! - [`wake`]: how the processes wake each other ([`WakePath`]), and
+//!   [`futex_event`], the futex wake-up as an iceoryx2 event concept.
 //! - [`Domain`]: `--domain NAME`, the iceoryx2 prefix that keeps stacks apart.
 //! - [`os`]: the clock (absolute-deadline sleeping, timer slack), `--rt`,
 //!   termination signals, resource usage.
@@ -16,17 +18,21 @@ pub mod args;
 pub mod cleanup;
 mod domain;
 pub mod futex;
+pub mod futex_event;
 pub mod handshake;
 pub mod message;
 pub mod nodes;
 pub mod os;
 pub mod port;
 pub mod relay;
+pub mod wake;
 
 use std::fmt;
 
 pub use domain::{DEFAULT_DOMAIN, Domain};
+pub use iceoryx2::prelude::ZeroCopySend;
 pub use port::{Bus, Inlet, Outlet, Topic};
+pub use wake::WakePath;
 
 /// A bus operation failed: which one (a topic name or a step), and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -42,6 +42,48 @@ pub fn pace_until_ns(deadline_ns: u64) -> bool {
     }
 }
 
+/// Sleeps until `port`'s descriptor has something to read or `timeout`
+/// passes (`ppoll(2)`, no polling loop); returns whether it has. A signal
+/// ends the wait early (false); an error on the descriptor ends it too
+/// (true: the read that follows reports it).
+pub fn wait_readable(port: &impl iceoryx2::prelude::FileDescriptorBased, timeout: std::time::Duration) -> bool {
+    // SAFETY: the descriptor is only polled, never closed or handed on; `port` keeps it open.
+    let fd = unsafe { port.file_descriptor().native_handle() };
+    let mut pollfd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+    };
+    // SAFETY: one valid pollfd and a valid timespec; a null signal mask keeps this thread's mask.
+    unsafe { libc::ppoll(&mut pollfd, 1, &ts, std::ptr::null()) > 0 }
+}
+
+/// The CPUs this process may run on (`sched_getaffinity(2)`), ascending.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: a zeroed cpu_set_t is an empty set; the call writes at most its size.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    let ok = unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } == 0;
+    let cpus = if ok { 0..libc::CPU_SETSIZE as usize } else { 0..0 };
+    // SAFETY: every index is below CPU_SETSIZE.
+    cpus.filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) }).collect()
+}
+
+/// Pins this process to `cpus` (`sched_setaffinity(2)`); the error names
+/// the reason.
+pub fn pin_to_cpus(cpus: &[usize]) -> Result<(), String> {
+    // SAFETY: as in allowed_cpus; CPU_SET is given indices below CPU_SETSIZE only.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for &cpu in cpus.iter().filter(|&&cpu| cpu < libc::CPU_SETSIZE as usize) {
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+    }
+    // SAFETY: a valid set of its own size.
+    if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error().to_string())
+    }
+}
+
 /// Sets this thread's timer slack to 1 ns (the default, 50 us, would make
 /// every 1 kHz wake-up about 50 us late). Returns whether it took.
 pub fn minimize_timer_slack() -> bool {

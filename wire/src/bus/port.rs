@@ -1,7 +1,10 @@
 //! Topics, and the two ends of one: an [`Outlet`] publishes then notifies; an
 //! [`Inlet`] blocks on the notification, then drains its subscriber
-//! ("publish, then notify"; nobody busy-polls).
+//! ("publish, then notify"; nobody busy-polls). The event concept under
+//! them, and how the inlet sleeps, is the domain's [`WakePath`]: each end
+//! holds the iceoryx2 ports of that concept's service type.
 
+use std::cell::Cell;
 use std::fmt::Debug;
 use std::marker::PhantomData;
 use std::time::Duration;
@@ -11,10 +14,14 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::Service;
+use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use super::futex_event::FutexService;
 use super::message::{Command, PlantEvent, StateSample};
-use super::{BusError, Domain, nodes};
+use super::wake::WakePath;
+use super::{BusError, Domain, nodes, os};
 
 /// A stream: a publish-subscribe service and its event service of the same
 /// name.
@@ -49,12 +56,21 @@ pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events");
 pub const MAX_BUFFER: usize = 1024;
 
 /// A topic's data service and its event service.
-type Services<T> = (publish_subscribe::PortFactory<ipc::Service, T, ()>, event::PortFactory<ipc::Service>);
+type Services<S, T> = (publish_subscribe::PortFactory<S, T, ()>, event::PortFactory<S>);
+/// The ports of an outlet, and of an inlet, of service type `S`.
+type SendingPorts<S, T> = (Publisher<S, T, ()>, Notifier<S>);
+type ReceivingPorts<S, T> = (Subscriber<S, T, ()>, Listener<S>);
 
-/// One process's attachment to a domain: an iceoryx2 node.
+/// One process's attachment to a domain: an iceoryx2 node of the service
+/// type of the domain's wake path.
 pub struct Bus {
-    node: Node<ipc::Service>,
+    node: AnyNode,
     domain: Domain,
+}
+
+enum AnyNode {
+    Socket(Node<ipc::Service>),
+    Futex(Node<FutexService>),
 }
 
 impl Bus {
@@ -70,14 +86,22 @@ impl Bus {
     pub fn join(domain: &Domain, name: &str) -> Result<Self, BusError> {
         let node_name = NodeName::new(name).map_err(|e| BusError::new("node name", e))?;
         let dead: Vec<_> = nodes::members(domain)?.into_iter().filter(|m| !m.alive).collect();
-        let node = NodeBuilder::new()
+        let builder = NodeBuilder::new()
             .name(&node_name)
             .config(&domain.config())
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| BusError::new("create node", e))?;
+            .signal_handling_mode(SignalHandlingMode::Disabled);
+        let created = |e| BusError::new("create node", e);
+        let node = match domain.wake_path() {
+            WakePath::Futex => AnyNode::Futex(builder.create::<FutexService>().map_err(created)?),
+            WakePath::FdPoll | WakePath::TimedWait => {
+                AnyNode::Socket(builder.create::<ipc::Service>().map_err(created)?)
+            }
+        };
         if !dead.is_empty() {
-            node.try_cleanup_dead_nodes();
+            match &node {
+                AnyNode::Socket(node) => node.try_cleanup_dead_nodes(),
+                AnyNode::Futex(node) => node.try_cleanup_dead_nodes(),
+            };
             let left = nodes::members(domain)?;
             for member in &dead {
                 let verb = if left.contains(member) { "could not remove" } else { "removed" };
@@ -92,86 +116,189 @@ impl Bus {
         &self.domain
     }
 
-    fn services<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<Services<T>, BusError> {
-        let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
-        let data = self
-            .node
-            .service_builder(&name)
-            .publish_subscribe::<T>()
-            .enable_safe_overflow(true)
-            .history_size(0)
-            .subscriber_max_buffer_size(MAX_BUFFER)
-            .subscriber_max_borrowed_samples(2)
-            .max_publishers(2)
-            .max_subscribers(4)
-            .max_nodes(8)
-            .open_or_create()
-            .map_err(|e| BusError::new(topic.name, e))?;
-        let events = self
-            .node
-            .service_builder(&name)
-            .event()
-            .max_notifiers(2)
-            .max_listeners(4)
-            .max_nodes(8)
-            .open_or_create()
-            .map_err(|e| BusError::new(topic.name, e))?;
-        Ok((data, events))
-    }
-
     /// The publishing end of `topic`.
     pub fn outlet<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<Outlet<T>, BusError> {
-        let (data, events) = self.services(topic)?;
-        let publisher =
-            data.publisher_builder().max_loaned_samples(2).create().map_err(|e| BusError::new(topic.name, e))?;
-        let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;
-        Ok(Outlet { publisher, notifier, topic })
+        let ends = match &self.node {
+            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic)?),
+            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic)?),
+        };
+        Ok(Outlet { ends, topic })
     }
 
     /// The receiving end of `topic`, keeping up to `buffer` unread samples
     /// (the oldest is overwritten when full; [`MAX_BUFFER`] at most).
     pub fn inlet<T: Debug + ZeroCopySend>(&self, topic: Topic<T>, buffer: usize) -> Result<Inlet<T>, BusError> {
-        let (data, events) = self.services(topic)?;
-        let subscriber = data
-            .subscriber_builder()
-            .buffer_size(buffer.clamp(1, MAX_BUFFER))
-            .create()
-            .map_err(|e| BusError::new(topic.name, e))?;
-        let listener = events.listener_builder().create().map_err(|e| BusError::new(topic.name, e))?;
-        Ok(Inlet { subscriber, listener, topic })
+        let buffer = buffer.clamp(1, MAX_BUFFER);
+        let ends = match &self.node {
+            AnyNode::Socket(node) => InletEnds::Socket(inlet_ends(&self.domain, node, topic, buffer)?),
+            AnyNode::Futex(node) => InletEnds::Futex(inlet_ends(&self.domain, node, topic, buffer)?),
+        };
+        Ok(Inlet { ends, topic, wake: self.domain.wake_path(), consumed: Cell::new(false) })
     }
 
     /// How many publishers and subscribers `topic` has right now.
     pub fn peers<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<(usize, usize), BusError> {
-        let (data, _) = self.services(topic)?;
-        let dynamic = data.dynamic_config();
-        Ok((dynamic.number_of_publishers(), dynamic.number_of_subscribers()))
+        fn count<S: Service, T: Debug + ZeroCopySend>(
+            domain: &Domain,
+            node: &Node<S>,
+            topic: Topic<T>,
+        ) -> Result<(usize, usize), BusError> {
+            let (data, _) = services(domain, node, topic)?;
+            let dynamic = data.dynamic_config();
+            Ok((dynamic.number_of_publishers(), dynamic.number_of_subscribers()))
+        }
+        match &self.node {
+            AnyNode::Socket(node) => count(&self.domain, node, topic),
+            AnyNode::Futex(node) => count(&self.domain, node, topic),
+        }
     }
+}
+
+/// The attribute of each event service that names its concept.
+const CONCEPT: &str = "pdp-wake-concept";
+
+fn services<S: Service, T: Debug + ZeroCopySend>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<T>,
+) -> Result<Services<S, T>, BusError> {
+    let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
+    let data = node
+        .service_builder(&name)
+        .publish_subscribe::<T>()
+        .enable_safe_overflow(true)
+        .history_size(0)
+        .subscriber_max_buffer_size(MAX_BUFFER)
+        .subscriber_max_borrowed_samples(2)
+        .max_publishers(2)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .open_or_create()
+        .map_err(|e| BusError::new(topic.name, e))?;
+    let concept = domain.wake_path().concept();
+    let key = CONCEPT.try_into().map_err(|e| BusError::new(topic.name, e))?;
+    let value = concept.try_into().map_err(|e| BusError::new(topic.name, e))?;
+    let required = AttributeVerifier::new().require(&key, &value).map_err(|e| BusError::new(topic.name, e))?;
+    let events = node
+        .service_builder(&name)
+        .event()
+        // One event id (0, every notifier's default): a wait drains one
+        // counter, not 256.
+        .event_id_max_value(0)
+        .max_notifiers(2)
+        .max_listeners(4)
+        .max_nodes(8)
+        .open_or_create_with_attributes(&required)
+        .map_err(|e| match e {
+            iceoryx2::service::builder::event::EventOpenOrCreateError::EventOpenError(
+                iceoryx2::service::builder::event::EventOpenError::IncompatibleAttributes,
+            ) => BusError::message(
+                topic.name,
+                format!(
+                    "domain {:?} runs another wake-up than {concept} (--wake-path {}): start every process with the same --wake-path",
+                    domain.name(),
+                    domain.wake_path().name()
+                ),
+            ),
+            e => BusError::new(topic.name, e),
+        })?;
+    Ok((data, events))
+}
+
+fn outlet_ends<S: Service, T: Debug + ZeroCopySend>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<T>,
+) -> Result<SendingPorts<S, T>, BusError> {
+    let (data, events) = services(domain, node, topic)?;
+    let publisher =
+        data.publisher_builder().max_loaned_samples(2).create().map_err(|e| BusError::new(topic.name, e))?;
+    let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;
+    Ok((publisher, notifier))
+}
+
+fn inlet_ends<S: Service, T: Debug + ZeroCopySend>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<T>,
+    buffer: usize,
+) -> Result<ReceivingPorts<S, T>, BusError> {
+    let (data, events) = services(domain, node, topic)?;
+    let subscriber =
+        data.subscriber_builder().buffer_size(buffer).create().map_err(|e| BusError::new(topic.name, e))?;
+    let listener = events.listener_builder().create().map_err(|e| BusError::new(topic.name, e))?;
+    Ok((subscriber, listener))
 }
 
 /// Publishes on a topic, then notifies its listeners.
 pub struct Outlet<T: Debug + ZeroCopySend + 'static> {
-    publisher: Publisher<ipc::Service, T, ()>,
-    notifier: Notifier<ipc::Service>,
+    ends: OutletEnds<T>,
     topic: Topic<T>,
+}
+
+enum OutletEnds<T: Debug + ZeroCopySend + 'static> {
+    Socket(SendingPorts<ipc::Service, T>),
+    Futex(SendingPorts<FutexService, T>),
+}
+
+fn send_on<S: Service, T: Debug + ZeroCopySend>(publisher: &Publisher<S, T, ()>, value: T) -> Result<usize, String> {
+    let sample = publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+    sample.write_payload(value).send().map_err(|e| format!("{e:?}"))
 }
 
 impl<T: Debug + ZeroCopySend + 'static> Outlet<T> {
     /// Writes `value` into shared memory, sends it and wakes the listeners;
     /// returns how many subscribers received it.
     pub fn publish(&self, value: T) -> Result<usize, BusError> {
-        let sample = self.publisher.loan_uninit().map_err(|e| BusError::new(self.topic.name, e))?;
-        let delivered = sample.write_payload(value).send().map_err(|e| BusError::new(self.topic.name, e))?;
-        self.notifier.notify().map_err(|e| BusError::new(self.topic.name, e))?;
+        let delivered = self.send(value)?;
+        self.notify()?;
         Ok(delivered)
+    }
+
+    /// The first half of [`Self::publish`]: loans a sample in shared memory,
+    /// writes `value` and sends it (nobody is woken yet).
+    pub fn send(&self, value: T) -> Result<usize, BusError> {
+        match &self.ends {
+            OutletEnds::Socket((publisher, _)) => send_on(publisher, value),
+            OutletEnds::Futex((publisher, _)) => send_on(publisher, value),
+        }
+        .map_err(|e| BusError::message(self.topic.name, e))
+    }
+
+    /// The second half of [`Self::publish`]: wakes the listeners.
+    pub fn notify(&self) -> Result<(), BusError> {
+        match &self.ends {
+            OutletEnds::Socket((_, notifier)) => notifier.notify().map(|_| ()),
+            OutletEnds::Futex((_, notifier)) => notifier.notify().map(|_| ()),
+        }
+        .map_err(|e| BusError::new(self.topic.name, e))
     }
 }
 
 /// Receives a topic; blocks on its notifications.
 pub struct Inlet<T: Debug + ZeroCopySend + 'static> {
-    subscriber: Subscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
+    ends: InletEnds<T>,
     topic: Topic<T>,
+    wake: WakePath,
+    /// The last wait consumed the notification already.
+    consumed: Cell<bool>,
+}
+
+enum InletEnds<T: Debug + ZeroCopySend + 'static> {
+    Socket(ReceivingPorts<ipc::Service, T>),
+    Futex(ReceivingPorts<FutexService, T>),
+}
+
+fn receive_all<S: Service, T: Debug + ZeroCopySend + Copy>(
+    subscriber: &Subscriber<S, T, ()>,
+    mut f: impl FnMut(&T),
+) -> Result<usize, String> {
+    let mut count = 0;
+    while let Some(sample) = subscriber.receive().map_err(|e| format!("{e:?}"))? {
+        f(&sample);
+        count += 1;
+    }
+    Ok(count)
 }
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Inlet<T> {
@@ -179,22 +306,48 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Inlet<T> {
     /// also ends the wait); returns whether one arrived. Does not receive.
     pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
         use iceoryx2::port::listener::ListenerWaitError;
-        match self.listener.timed_wait(|_| {}, timeout) {
-            Ok(count) => Ok(count > 0),
+        let woken = match (&self.ends, self.wake) {
+            // The futex concept's timed wait is one FUTEX_WAIT.
+            (InletEnds::Futex((_, listener)), _) => listener.timed_wait(|_| {}, timeout).map(|count| count > 0),
+            (InletEnds::Socket((_, listener)), WakePath::FdPoll) => {
+                // Sound as iceoryx2's own wait: the poll stands in for its
+                // blocking receive; try_wait then runs the same protocol
+                // (notified state, the datagram, the event counter).
+                if !os::wait_readable(listener, timeout) {
+                    return Ok(false);
+                }
+                self.consumed.set(true);
+                listener.try_wait(|_| {}).map(|_| true)
+            }
+            (InletEnds::Socket((_, listener)), _) => listener.timed_wait(|_| {}, timeout).map(|count| count > 0),
+        };
+        match woken {
+            Ok(woken) => Ok(woken),
             Err(ListenerWaitError::InterruptSignal) => Ok(false),
             Err(e) => Err(BusError::new(self.topic.name, e)),
         }
     }
 
-    /// Consumes pending notifications and calls `f` on every waiting sample,
-    /// oldest first; returns how many there were.
-    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
-        self.listener.try_wait(|_| {}).map_err(|e| BusError::new(self.topic.name, e))?;
-        let mut count = 0;
-        while let Some(sample) = self.subscriber.receive().map_err(|e| BusError::new(self.topic.name, e))? {
-            f(&sample);
-            count += 1;
+    /// Consumes pending notifications (unless the wait just did) and calls
+    /// `f` on every waiting sample, oldest first; returns how many there
+    /// were.
+    pub fn drain(&self, f: impl FnMut(&T)) -> Result<usize, BusError> {
+        let consume = !self.consumed.replace(false);
+        let name = self.topic.name;
+        match &self.ends {
+            InletEnds::Socket((subscriber, listener)) => {
+                if consume {
+                    listener.try_wait(|_| {}).map_err(|e| BusError::new(name, e))?;
+                }
+                receive_all(subscriber, f)
+            }
+            InletEnds::Futex((subscriber, listener)) => {
+                if consume {
+                    listener.try_wait(|_| {}).map_err(|e| BusError::new(name, e))?;
+                }
+                receive_all(subscriber, f)
+            }
         }
-        Ok(count)
+        .map_err(|e| BusError::message(name, e))
     }
 }

@@ -8,12 +8,14 @@
 use std::time::Duration;
 
 use plant_proc::stats::RunStats;
+use wire::bus::args::cpu_list;
 use wire::bus::futex::{SharedHops, fork, wait_child};
 use wire::bus::message::{Command, StateSample};
 use wire::bus::os;
 use wire::cli::Failure;
 
 use crate::Pace;
+use crate::phases::{Moments, Phases};
 use crate::source::{SourceArgs, prepare, report, sleep_until, ticks};
 
 /// The message that ends the chain (each child passes it on, then exits).
@@ -28,20 +30,32 @@ fn words<T>() -> usize {
 }
 
 /// A child: copies each message of hop `from` onto hop `to` until STOP (0),
-/// or until `from` is silent for [`SILENCE`] (1).
-fn relay(hops: &SharedHops, from: usize, to: usize, words: usize) -> i32 {
+/// or until `from` is silent for [`SILENCE`] (1); with `phases`, prints the
+/// phases of its hops at the end.
+fn relay(hops: &SharedHops, (from, to): (usize, usize), words: usize, phases: Option<&str>) -> i32 {
     let mut buffer = [0u64; 32];
     let mut seen = 0;
+    let mut timed = Phases::default();
     loop {
         let next = hops.hop(from).wait_past(seen, SILENCE);
+        let (woke, upstream) = (os::monotonic_ns(), hops.hop(from).latest().1);
         if next == seen {
             return 1;
         }
         seen = next;
         hops.hop(from).read(&mut buffer[..words]);
-        hops.hop(to).put(next, &buffer[..words]);
+        let got = os::monotonic_ns();
+        let sent = hops.hop(to).store(next, &buffer[..words]);
+        hops.hop(to).wake();
+        let notified = os::monotonic_ns();
         if next == STOP {
+            if let Some(who) = phases {
+                wire::say!("{}", timed.line(who));
+            }
             return 0;
+        }
+        if phases.is_some() {
+            timed.hop(Moments { upstream, woke, got, sending: got, sent, notified });
         }
     }
 }
@@ -51,10 +65,25 @@ pub fn run(args: &SourceArgs) -> Result<(), Failure> {
     if ticks >= u64::from(STOP) {
         return Err(Failure::input(format!("--duration {}: too many ticks for the floor's counters", args.duration)));
     }
+    let relay_cpus = match &args.relay_cpu {
+        Some(list) => {
+            Some(cpu_list(list, &os::allowed_cpus()).map_err(|e| Failure::input(e.replace("--cpu", "--relay-cpu")))?)
+        }
+        None => None,
+    };
     let hops = SharedHops::new(3).map_err(Failure::failed)?;
+    let child = |(from, to), words, name| {
+        if let Some(cpus) = &relay_cpus
+            && let Err(e) = os::pin_to_cpus(cpus)
+        {
+            wire::say!("{name}: --relay-cpu: {e}");
+            return 1;
+        }
+        relay(&hops, (from, to), words, args.phases.then_some(name))
+    };
     let children = [
-        fork(|| relay(&hops, 0, 1, words::<StateSample>())).map_err(Failure::failed)?,
-        fork(|| relay(&hops, 1, 2, words::<Command>())).map_err(Failure::failed)?,
+        fork(|| child((0, 1), words::<StateSample>(), "floor-forward")).map_err(Failure::failed)?,
+        fork(|| child((1, 2), words::<Command>(), "floor-answer")).map_err(Failure::failed)?,
     ];
     prepare(args);
     let mut stats = RunStats::new(2, 1, 0);

@@ -11,6 +11,7 @@
 //! floor. `scripts/bench-latency.sh` runs both beside the stack.
 
 mod floor;
+mod phases;
 mod source;
 
 use std::process::ExitCode;
@@ -20,8 +21,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use wire::bus::args::BusArgs;
 use wire::bus::message::{Command, StateSample};
 use wire::bus::port::{COMMAND, MEASUREMENT, SENSOR};
-use wire::bus::relay::{closing_line, relay};
-use wire::bus::{Bus, os};
+use wire::bus::relay::{Silence, closing_line, relay};
+use wire::bus::{Bus, Inlet, Outlet, os};
 use wire::cli::{Failure, finish};
 
 /// The raw iceoryx2 three-hop chain: the stack's messages and wake-ups,
@@ -40,13 +41,22 @@ enum Role {
     /// The clock: publishes a sample every tick and times the answers.
     Source(source::SourceArgs),
     /// Copies each sample on (noise-proc's place).
-    Forward,
+    Forward(RelayArgs),
     /// Answers each sample with a zero command (controller-proc's place).
-    Answer,
+    Answer(RelayArgs),
     /// The operating system's floor: the same three hops, paced and timed
     /// as `source` does, over futex words in shared memory between this
     /// process and two forked children, without iceoryx2.
     Floor(source::SourceArgs),
+}
+
+/// The relays' options.
+#[derive(Debug, clap::Args)]
+struct RelayArgs {
+    /// Time the phases of each hop and print them at the end
+    /// ([`phases`]).
+    #[arg(long)]
+    phases: bool,
 }
 
 /// How the source paces the chain.
@@ -76,31 +86,52 @@ fn run(cli: &Cli) -> Result<(), Failure> {
     match &cli.role {
         Role::Source(args) => source::run(args, &domain, silence.startup),
         Role::Floor(args) => floor::run(args),
-        Role::Forward => {
+        Role::Forward(relay_args) => {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
             let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
             let output = bus.outlet(SENSOR).map_err(Failure::failed)?;
-            let relayed = relay((&bus, SOURCE), &input, &output, silence, |s: &StateSample| {
+            let forward = |s: &StateSample| {
                 let mut out = *s;
                 out.stamps.noise_publish_ns = os::monotonic_ns();
-                Some(out)
-            })
-            .map_err(Failure::failed)?;
-            wire::say!("{}", closing_line("raw-forward", &relayed, start.elapsed()));
-            Ok(())
+                out
+            };
+            let upstream: Upstream = |s| s.stamps.plant_publish_ns;
+            let ends = (&input, &output, upstream);
+            serve(("raw-forward", &bus, relay_args, start), ends, silence, forward)
         }
-        Role::Answer => {
+        Role::Answer(relay_args) => {
             let bus = Bus::join(&domain, "raw-answer").map_err(Failure::failed)?;
             let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
             let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
-            let relayed = relay((&bus, SOURCE), &input, &output, silence, |s: &StateSample| {
+            let answer = |s: &StateSample| {
                 let mut c = Command::answering(s, &[0.0]);
                 c.stamps.command_publish_ns = os::monotonic_ns();
-                Some(c)
-            })
-            .map_err(Failure::failed)?;
-            wire::say!("{}", closing_line("raw-answer", &relayed, start.elapsed()));
-            Ok(())
+                c
+            };
+            let upstream: Upstream = |s| s.stamps.noise_publish_ns;
+            let ends = (&input, &output, upstream);
+            serve(("raw-answer", &bus, relay_args, start), ends, silence, answer)
         }
     }
+}
+
+/// Reads the upstream's publish stamp off a sample.
+type Upstream = fn(&StateSample) -> u64;
+
+/// A relay of the chain: the stack's relay loop, or the probe's with
+/// `--phases` (the third end reads the upstream's stamp off a sample).
+fn serve<O: std::fmt::Debug + wire::bus::ZeroCopySend + 'static>(
+    (name, bus, args, start): (&str, &Bus, &RelayArgs, Instant),
+    (input, output, upstream): (&Inlet<StateSample>, &Outlet<O>, Upstream),
+    silence: Silence,
+    mut step: impl FnMut(&StateSample) -> O,
+) -> Result<(), Failure> {
+    if args.phases {
+        let phases = phases::relay(input, output, silence.running, upstream, step).map_err(Failure::failed)?;
+        wire::say!("{}", phases.line(name));
+    } else {
+        let relayed = relay((bus, SOURCE), input, output, silence, |s| Some(step(s))).map_err(Failure::failed)?;
+        wire::say!("{}", closing_line(name, &relayed, start.elapsed()));
+    }
+    Ok(())
 }

@@ -13,6 +13,7 @@ use wire::bus::{Bus, Domain, Inlet, Outlet, os};
 use wire::cli::Failure;
 
 use crate::Pace;
+use crate::phases::Phases;
 
 #[derive(Debug, Args)]
 pub struct SourceArgs {
@@ -30,6 +31,14 @@ pub struct SourceArgs {
     /// Summary file (JSON).
     #[arg(long)]
     pub summary: Option<PathBuf>,
+    /// Time the phases of each publish and print them at the end
+    /// (`crate::phases`).
+    #[arg(long)]
+    pub phases: bool,
+    /// `floor` only: the CPUs of its forked relays (`--cpu` places the
+    /// source; the iceoryx2 relays take their own `--cpu`).
+    #[arg(long, value_name = "LIST")]
+    pub relay_cpu: Option<String>,
 }
 
 /// What `--summary` holds: plant-proc's timing block and miss counts.
@@ -46,6 +55,7 @@ struct Summary {
 struct Ends {
     samples: Outlet<StateSample>,
     commands: Inlet<Command>,
+    phases: Option<Phases>,
 }
 
 /// The run's tick count, after checking the flags.
@@ -71,18 +81,22 @@ pub fn prepare(args: &SourceArgs) {
 pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), Failure> {
     let ticks = ticks(args)?;
     let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
-    let ends = Ends {
+    let mut ends = Ends {
         commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
         samples: bus.outlet(MEASUREMENT).map_err(Failure::failed)?,
+        phases: args.phases.then(Phases::default),
     };
     await_stack(&bus, Expected { extra_measurement_subscribers: 0 }, startup).map_err(Failure::failed)?;
     prepare(args);
     let mut stats = RunStats::new(2, 1, 0);
     let started = os::monotonic_ns();
     let (misses, late) = match args.pace {
-        Pace::Wall => wall(&ends, &mut stats, args.rate, ticks)?,
-        Pace::Lockstep => lockstep(&ends, &mut stats, ticks, startup)?,
+        Pace::Wall => wall(&mut ends, &mut stats, args.rate, ticks)?,
+        Pace::Lockstep => lockstep(&mut ends, &mut stats, ticks, startup)?,
     };
+    if let Some(phases) = ends.phases.take() {
+        wire::say!("{}", phases.line("raw-source"));
+    }
     let mut end = StateSample::new(ticks, 0, &[0.0; 2], &[0.0; 2]);
     end.flags = FLAG_END_OF_RUN;
     ends.samples.publish(end).map_err(Failure::failed)?;
@@ -125,14 +139,21 @@ pub fn report(
 }
 
 /// A sample of tick `k`, stamped as it is published.
-fn publish(ends: &Ends, k: u64) -> Result<(), Failure> {
+fn publish(ends: &mut Ends, k: u64) -> Result<(), Failure> {
     let mut s = StateSample::new(k, k, &[0.0; 2], &[0.0; 2]);
-    s.stamps.plant_publish_ns = os::monotonic_ns();
-    ends.samples.publish(s).map(|_| ()).map_err(Failure::failed)
+    let sending = os::monotonic_ns();
+    s.stamps.plant_publish_ns = sending;
+    ends.samples.send(s).map_err(Failure::failed)?;
+    let sent = os::monotonic_ns();
+    ends.samples.notify().map_err(Failure::failed)?;
+    if let Some(phases) = &mut ends.phases {
+        phases.output(sending, sent, os::monotonic_ns());
+    }
+    Ok(())
 }
 
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
-fn wall(ends: &Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
+fn wall(ends: &mut Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
     let period = 1_000_000_000 / u64::from(rate);
     let t0 = os::monotonic_ns() + period;
     let (mut misses, mut late) = (0, 0);
@@ -162,7 +183,7 @@ fn wall(ends: &Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64
 }
 
 /// The next sample as soon as the command of this one is back.
-fn lockstep(ends: &Ends, stats: &mut RunStats, ticks: u64, silence: Duration) -> Result<(u64, u64), Failure> {
+fn lockstep(ends: &mut Ends, stats: &mut RunStats, ticks: u64, silence: Duration) -> Result<(u64, u64), Failure> {
     for k in 0..ticks {
         publish(ends, k)?;
         let mut back = false;

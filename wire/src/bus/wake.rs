@@ -1,0 +1,44 @@
+//! How a domain's processes wake each other: the event concept under every
+//! topic, and how an inlet sleeps on it. All three block in the kernel
+//! (nobody busy-polls) and keep iceoryx2's lost-wake-up protocol and
+//! dead-node clean-up; `scripts/bench-latency.sh --wake-paths` measures
+//! them side by side, and the default is the fastest there.
+
+/// The wake path of a domain (every process of a run must use the same
+/// event concept: the first to open a topic records it, and a process that
+/// asks for the other is refused with a line naming both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum WakePath {
+    /// A futex word in the listener's shared segment
+    /// ([`super::futex_event`]): one `FUTEX_WAKE`, one `FUTEX_WAIT` a hop,
+    /// as the operating system's floor.
+    #[default]
+    Futex,
+    /// iceoryx2's unix-datagram event, waited on with `ppoll` on the
+    /// listener's socket and one non-blocking `try_wait`: three system
+    /// calls a hop (send, poll, receive).
+    FdPoll,
+    /// iceoryx2's unix-datagram event and its `Listener::timed_wait`, which
+    /// switches the socket to blocking and back and sets its receive
+    /// timeout on every wait: about ten system calls a hop.
+    TimedWait,
+}
+
+impl WakePath {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Futex => "futex",
+            Self::FdPoll => "fd-poll",
+            Self::TimedWait => "timed-wait",
+        }
+    }
+
+    /// The event concept it uses, as recorded on each topic.
+    pub fn concept(self) -> &'static str {
+        match self {
+            Self::Futex => "futex",
+            Self::FdPoll | Self::TimedWait => "unix-datagram",
+        }
+    }
+}
