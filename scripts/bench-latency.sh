@@ -10,11 +10,12 @@
 # the repeats), the ratios stack / floor, raw / floor and stack / raw per
 # wake path, then lockstep throughput (ticks per second) of the floor and,
 # per wake path, the raw chain and the stack without and with the recorder.
-# Results also in DIR/results.json.
+# Results also in DIR/results.json and DIR/report.md; --publish stamps the
+# report into docs/.
 #
 #   scripts/bench-latency.sh [--rates 1000,2000,5000,10000] [--duration S]
 #       [--repeats N] [--wake-paths futex,fd-poll,timed-wait]
-#       [--placement none|one|split] [--rt] [--out DIR]
+#       [--placement none|one|split] [--rt] [--out DIR] [--publish docs/NAME.md]
 #
 # --wake-paths: the event concepts and waits to compare (src: wire::bus::wake;
 # default futex, the stack's). --placement puts every run's processes on
@@ -24,10 +25,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
 source scripts/lib/placement.sh
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
-rates=1000,2000,5000,10000 duration=10 repeats=3 placement= wakes=futex rt= out=out/bench-latency
+invocation="scripts/bench-latency.sh $*"
+rates=1000,2000,5000,10000 duration=10 repeats=3 placement= wakes=futex rt= out=out/bench-latency publish=
 while [ $# -gt 0 ]; do
     case "$1" in --rt|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -38,6 +40,7 @@ while [ $# -gt 0 ]; do
         --placement) placement=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --out) out=$2; shift 2;;
+        --publish) publish=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
@@ -115,4 +118,11 @@ for i in 1 2 3; do
         stack "lockstep-recorder-$w-$i" "$w" lockstep 1000 "$duration" "save:$out/lockstep-recorder-$w-$i.rrd" "$lockstep_place"
     done
 done
-python3 scripts/lib/latency-table.py "$out" "$rates" "$repeats" "$wakes" "wall placement $wall_place, lockstep placement $lockstep_place${rt:+, rt}"
+{
+    echo '```'
+    python3 scripts/lib/latency-table.py "$out" "$rates" "$repeats" "$wakes" \
+        "wall placement $wall_place, lockstep placement $lockstep_place${rt:+, rt}"
+    echo '```'
+} > "$out/report.md"
+sed '/^```$/d' "$out/report.md"
+[ -z "$publish" ] || scripts/lib/publish-report.sh "$out" "$publish" "$invocation"

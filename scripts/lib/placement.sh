@@ -3,14 +3,15 @@
 # (noise-proc, controller-proc, the raw chain's relays), recorder.
 #
 #   none   wherever the scheduler puts them
-#   one    all on the first CPU (a strictly sequential chain: no hop
-#          crosses CPUs, no wake-up waits for an idle CPU to come out of
-#          its sleep state)
+#   one    the loop (clock and relays) on the first CPU: a strictly
+#          sequential chain, no hop crosses CPUs, no wake-up waits for an
+#          idle CPU to come out of its sleep state; the recorder, off the
+#          loop, on the last CPU
 #   split  the clock and the recorder on the first CPU, the relays on the
 #          second
 #
 # scripts/bench-latency.sh --placement measures them (docs/latency.md).
-# The defaults: wall one, lockstep one.
+# The defaults, from those measurements: one for wall and for lockstep.
 PLACEMENTS="none one split"
 DEFAULT_WALL_PLACEMENT=one
 DEFAULT_LOCKSTEP_PLACEMENT=one
@@ -44,6 +45,7 @@ placement_cpu() {
     read -r first second < <(python3 -c 'import os; c = sorted(os.sched_getaffinity(0)); print(c[0], c[-1])')
     case "$1:$2" in
         none:*) ;;
+        one:recorder) echo "$second";;
         one:*) echo "$first";;
         split:relay) echo "$second";;
         split:*) echo "$first";;

@@ -15,7 +15,7 @@ commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 dirty=$([ -z "$(git status --porcelain -- . ':!docs' ':!out' 2>/dev/null)" ] || echo ", with uncommitted changes")
 machine="$(nproc) CPUs, $(awk '/MemTotal/ { printf "%.0f GB", $2 / 1048576 }' /proc/meminfo), $(uname -sr)"
 {
-    echo "<!-- Written by scripts/bench-noise.sh --publish; do not edit by hand. -->"
+    echo "<!-- Written by ${how%% *} --publish; do not edit by hand. -->"
     echo "*Measured $(date -u +%Y-%m-%d) at commit $commit$dirty on this machine ($machine): \`$how\`.*"
     echo
     sed -E "s#\]\(([^/)]+\.(svg|png))\)#](${figures##*/}/\1)#g" "$dir/report.md"

@@ -60,17 +60,13 @@ fn relay(hops: &SharedHops, (from, to): (usize, usize), words: usize, phases: Op
     }
 }
 
-pub fn run(args: &SourceArgs) -> Result<(), Failure> {
+/// Runs the floor; `relay_cpus` places its forked relays (checked before
+/// `--cpu` pinned this process: [`relay_cpus`]).
+pub fn run(args: &SourceArgs, relay_cpus: Option<Vec<usize>>) -> Result<(), Failure> {
     let ticks = ticks(args)?;
     if ticks >= u64::from(STOP) {
         return Err(Failure::input(format!("--duration {}: too many ticks for the floor's counters", args.duration)));
     }
-    let relay_cpus = match &args.relay_cpu {
-        Some(list) => {
-            Some(cpu_list(list, &os::allowed_cpus()).map_err(|e| Failure::input(e.replace("--cpu", "--relay-cpu")))?)
-        }
-        None => None,
-    };
     let hops = SharedHops::new(3).map_err(Failure::failed)?;
     let child = |(from, to), words, name| {
         if let Some(cpus) = &relay_cpus
@@ -156,4 +152,13 @@ fn lockstep(hops: &SharedHops, stats: &mut RunStats, ticks: u64) -> Result<(u64,
         stats.command(k, back.latest().1.saturating_sub(sent), false);
     }
     Ok((0, 0))
+}
+
+/// The CPUs of `--relay-cpu`, checked against the CPUs this process may use
+/// before `--cpu` narrows them.
+pub fn relay_cpus(args: &SourceArgs) -> Result<Option<Vec<usize>>, Failure> {
+    let Some(list) = &args.relay_cpu else { return Ok(None) };
+    let cpus =
+        cpu_list(list, &os::allowed_cpus()).map_err(|e| Failure::input(e.replacen("--cpu", "--relay-cpu", 1)))?;
+    Ok(Some(cpus))
 }

@@ -79,13 +79,17 @@ fn main() -> ExitCode {
 pub const SOURCE: &str = "raw-source";
 
 fn run(cli: &Cli) -> Result<(), Failure> {
+    let relay_cpus = match &cli.role {
+        Role::Floor(args) => floor::relay_cpus(args)?,
+        _ => None,
+    };
     let domain = cli.bus.domain()?;
     let silence = cli.bus.silence()?;
     os::catch_termination();
     let start = Instant::now();
     match &cli.role {
         Role::Source(args) => source::run(args, &domain, silence.startup),
-        Role::Floor(args) => floor::run(args),
+        Role::Floor(args) => floor::run(args, relay_cpus),
         Role::Forward(relay_args) => {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
             let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
