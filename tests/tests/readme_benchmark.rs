@@ -1,9 +1,11 @@
-//! The README's benchmark section quotes the published reports
-//! (`docs/noise-benchmark/*.md`, written by `scripts/bench-noise.sh
+//! The README's benchmark sections quote the published reports. The noise
+//! benchmark (`docs/noise-benchmark/*.md`, written by `scripts/bench-noise.sh
 //! --publish`): every figure it prints in scientific notation, every
 //! three-digit ratio and every paired factor with its interval appears in
-//! one of them, so a re-run that changes a report shows here as the
-//! README's stale figure.
+//! one of them. The latency section (`docs/latency/*.md`, written by
+//! `scripts/bench-latency.sh` and `scripts/hop-phases.sh --publish`): every
+//! decimal figure and every throughput appears in one of them. So a re-run
+//! that changes a report shows here as the README's stale figure.
 
 use stack_tests::reference::root;
 
@@ -12,6 +14,17 @@ fn section(readme: &str, from: &str, to: &str) -> String {
     let start = readme.find(from).unwrap_or_else(|| panic!("README: no heading {from:?}"));
     let end = readme[start..].find(to).map_or(readme.len(), |e| start + e);
     readme[start..end].to_owned()
+}
+
+/// The `figures` that no report (`*.md`) in the folder `dir` holds.
+fn not_in_reports(figures: &[String], dir: &str) -> Vec<String> {
+    let reports: String = std::fs::read_dir(root().join(dir))
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "md"))
+        .map(|p| std::fs::read_to_string(p).expect("report"))
+        .collect();
+    figures.iter().filter(|f| !reports.contains(f.as_str())).cloned().collect()
 }
 
 /// The figures of `text` a report would print: `1.23e-4`, `0.996`, and
@@ -56,15 +69,9 @@ fn figures(text: &str) -> Vec<String> {
 fn the_readme_quotes_the_published_reports() {
     let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
     let quoted = section(&readme, "## The noise benchmark", "## Timing as data");
-    let reports: String = std::fs::read_dir(root().join("docs/noise-benchmark"))
-        .expect("docs/noise-benchmark")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "md"))
-        .map(|p| std::fs::read_to_string(p).expect("report"))
-        .collect();
     let figures = figures(&quoted);
     assert!(figures.len() > 20, "the section's figures: {figures:?}");
-    let missing: Vec<&String> = figures.iter().filter(|f| !reports.contains(f.as_str())).collect();
+    let missing = not_in_reports(&figures, "docs/noise-benchmark");
     assert!(missing.is_empty(), "README figures in no published report: {missing:?}");
 }
 
@@ -72,4 +79,29 @@ fn the_readme_quotes_the_published_reports() {
 fn figures_are_read_as_a_report_prints_them() {
     let got = figures("θ1 3.88e-4 and 1e-10, ratio 0.996 / 1.008; ×2.36 (2.30 to 2.43), 42×, and (so on to x), v0.36.");
     assert_eq!(got, ["3.88e-4", "1e-10", "0.996", "1.008", "×2.36 (2.30 to 2.43)"]);
+}
+
+/// Every decimal (`37.6`, `1.56`) and every number of five digits or more
+/// (`30341` ticks/s) in `text`.
+fn measured(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for word in text.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
+        let word = word.trim_matches('.');
+        let decimal = word.split('.').count() == 2 && word.split('.').all(|p| !p.is_empty());
+        if decimal || (word.len() >= 5 && word.chars().all(|c| c.is_ascii_digit())) {
+            out.push(word.to_owned());
+        }
+    }
+    out
+}
+
+#[test]
+fn the_readme_latency_section_quotes_the_latency_reports() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let quoted = section(&readme, "## Latency, jitter and rate", "## Watching a run in Rerun");
+    let figures = measured(&quoted);
+    assert!(figures.len() > 10, "the section's figures: {figures:?}");
+    let missing = not_in_reports(&figures, "docs/latency");
+    assert!(missing.is_empty(), "README latency figures in no published report: {missing:?}");
+    assert_eq!(measured("p50 37.6 us, 1.56x, 30341 ticks/s at 1000 Hz, v0.36."), ["37.6", "1.56", "30341", "0.36"]);
 }
