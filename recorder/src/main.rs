@@ -16,6 +16,10 @@ use rerun::sink::{FileSink, FileSinkOptions};
 use wire::bus::args::BusArgs;
 use wire::bus::message::{Command, PlantEvent, StateSample, check_capacity};
 use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
+
+/// Samples in one drain of the three streams that mean the recorder falls
+/// behind (a quarter of each stream's buffer).
+const BEHIND: usize = 3 * MAX_BUFFER / 4;
 use wire::bus::relay::clock_gone;
 use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
@@ -61,8 +65,10 @@ struct Args {
     /// A line of run metadata (mode, noise, seed ...); repeatable.
     #[arg(long, value_name = "TEXT")]
     run_info: Vec<String>,
-    /// Milliseconds between two drains of the bus.
-    #[arg(long, value_name = "MS", default_value_t = 20)]
+    /// Milliseconds between two drains of the bus (a lockstep run on one
+    /// CPU makes 50,000 ticks a second: 5 ms is 250 of the 1024 samples a
+    /// stream's buffer holds).
+    #[arg(long, value_name = "MS", default_value_t = 5)]
     drain_every: u64,
     #[command(flatten)]
     bus: BusArgs,
@@ -151,10 +157,17 @@ fn run(args: &Args) -> Result<(), Failure> {
     // the end, so that sample can come a drain later: wait for it a moment
     // (it never comes if noise-proc died).
     let (mut ended, mut sensor_done) = (None::<Instant>, false);
+    let mut behind = false;
     loop {
-        std::thread::sleep(Duration::from_millis(args.drain_every));
+        // A drain that found its buffers a quarter full is followed by
+        // another at once: a fast lockstep run (40,000 ticks/s) fills them
+        // within one interval, and the drain itself takes time.
+        if !behind {
+            std::thread::sleep(Duration::from_millis(args.drain_every));
+        }
         match drain(&mut recorder) {
             Ok((end, sensor_end, got)) => {
+                behind = got >= BEHIND;
                 if end {
                     ended.get_or_insert_with(Instant::now);
                 }
