@@ -48,11 +48,8 @@ done
 case "$rates" in ""|*[!0-9,]*|,*|*,|*,,*) die "--rates $rates: whole rates in Hz, comma-separated";; esac
 case "$repeats" in ""|*[!0-9]*|0) die "--repeats $repeats: a whole number >= 1";; esac
 awk -v d="$duration" 'BEGIN { exit !(d + 0 > 0) }' || die "--duration $duration: must be a positive number of seconds"
+why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why"
 IFS=, read -ra wake_list <<< "$wakes"
-[ ${#wake_list[@]} -gt 0 ] || die "--wake-paths: name at least one"
-for w in "${wake_list[@]}"; do
-    case "$w" in futex|fd-poll|timed-wait) ;; *) die "--wake-paths $wakes: $w is not one of futex, fd-poll, timed-wait";; esac
-done
 why=$(placement_error "${placement:-none}"); [ -z "$why" ] || die "$why"
 wall_place=${placement:-$DEFAULT_WALL_PLACEMENT} lockstep_place=${placement:-$DEFAULT_LOCKSTEP_PLACEMENT}
 

@@ -33,10 +33,8 @@ done
 case "$rate" in ""|*[!0-9]*|0) die "--rate $rate: a whole rate in Hz";; esac
 case "$repeats" in ""|*[!0-9]*|0) die "--repeats $repeats: a whole number >= 1";; esac
 why=$(placement_error "$placement"); [ -z "$why" ] || die "$why"
+why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why"
 IFS=, read -ra wake_list <<< "$wakes"
-for w in "${wake_list[@]}"; do
-    case "$w" in futex|fd-poll|timed-wait) ;; *) die "--wake-paths $wakes: $w is not one of futex, fd-poll, timed-wait";; esac
-done
 if [ -z "${PDP_BIN:-}" ]; then
     build_stack >/dev/null 2>&1 || build_stack
     PDP_BIN=$BIN

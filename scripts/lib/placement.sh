@@ -16,6 +16,17 @@ PLACEMENTS="none one split"
 DEFAULT_WALL_PLACEMENT=one
 DEFAULT_LOCKSTEP_PLACEMENT=one
 
+# The wake paths (wire::bus::wake), and why a comma-separated LIST of them
+# is not one (nothing if it is).
+WAKE_PATHS="futex fd-poll timed-wait"
+wake_paths_error() {
+    local w
+    [ -n "$1" ] || { echo "--wake-paths: name at least one"; return 0; }
+    for w in ${1//,/ }; do
+        case " $WAKE_PATHS " in *" $w "*) ;; *) echo "--wake-paths $1: $w is not one of ${WAKE_PATHS// /, }"; return 0;; esac
+    done
+}
+
 # placement_error NAME: why NAME is not a placement (nothing if it is one).
 placement_error() {
     case " $PLACEMENTS " in *" $1 "*) return 0;; esac

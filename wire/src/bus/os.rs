@@ -52,7 +52,7 @@ pub fn wait_readable(port: &impl iceoryx2::prelude::FileDescriptorBased, timeout
     let mut pollfd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
     let ts = libc::timespec {
         tv_sec: timeout.as_secs() as libc::time_t,
-        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos()),
     };
     // SAFETY: one valid pollfd and a valid timespec; a null signal mask keeps this thread's mask.
     unsafe { libc::ppoll(&mut pollfd, 1, &ts, std::ptr::null()) > 0 }

@@ -307,8 +307,13 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Inlet<T> {
     pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
         use iceoryx2::port::listener::ListenerWaitError;
         let woken = match (&self.ends, self.wake) {
-            // The futex concept's timed wait is one FUTEX_WAIT.
-            (InletEnds::Futex((_, listener)), _) => listener.timed_wait(|_| {}, timeout).map(|count| count > 0),
+            // The futex concept's timed wait is one FUTEX_WAIT, and it
+            // consumes the wake-up (the drain need not).
+            (InletEnds::Futex((_, listener)), _) => {
+                let woken = listener.timed_wait(|_| {}, timeout);
+                self.consumed.set(woken.is_ok());
+                woken.map(|count| count > 0)
+            }
             (InletEnds::Socket((_, listener)), WakePath::FdPoll) => {
                 // Sound as iceoryx2's own wait: the poll stands in for its
                 // blocking receive; try_wait then runs the same protocol
