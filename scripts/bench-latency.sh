@@ -17,7 +17,7 @@
 #       [--repeats N] [--wake-paths futex,fd-poll,timed-wait]
 #       [--placement none|one|split] [--rt] [--out DIR] [--publish docs/NAME.md]
 #
-# --wake-paths: the event concepts and waits to compare (src: wire::bus::wake;
+# --wake-paths: the event concepts and waits to compare (src: bus::wake;
 # default futex, the stack's). --placement puts every run's processes on
 # CPUs (scripts/lib/placement.sh; default: the stack's defaults, one CPU);
 # --rt asks for SCHED_FIFO and mlockall.

@@ -4,7 +4,7 @@
 //! each sensor sample. `main` only does the bus; the in-process reference
 //! loop calls [`Controller::step`] directly.
 
-use wire::bus::message::{Command, MAX_INPUTS, StateSample};
+use bus::message::{Command, MAX_INPUTS, StateSample};
 use wire::law::{ControlLaw, LawError};
 
 /// Where a plain LQR law's velocities come from.
@@ -121,7 +121,7 @@ mod tests {
         let cmd = c.step(&StateSample::new(0, 0, &[1.0], &[5.0])).expect("cmd");
         assert_eq!((cmd.seq, cmd.input()), (0, &[-2.0][..]));
         let mut end = StateSample::new(1, 1, &[1.0], &[0.0]);
-        end.flags = wire::bus::message::FLAG_END_OF_RUN;
+        end.flags = bus::message::FLAG_END_OF_RUN;
         assert!(c.step(&end).is_none(), "the end-of-run sample is not answered");
     }
 }

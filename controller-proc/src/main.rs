@@ -5,13 +5,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use bus::args::BusArgs;
+use bus::message::{MAX_INPUTS, check_capacity};
+use bus::port::{COMMAND, SENSOR};
+use bus::relay::{closing_line, relay};
+use bus::{Bus, nodes, os};
 use clap::Parser;
 use controller_proc::{Controller, Velocity};
-use wire::bus::args::BusArgs;
-use wire::bus::message::{MAX_INPUTS, check_capacity};
-use wire::bus::port::{COMMAND, SENSOR};
-use wire::bus::relay::{closing_line, relay};
-use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::law::{ControlLaw, DelayRounding, LawError};
 use wire::{ControllerFile, PlantFile};

@@ -3,7 +3,7 @@
 //! lines of Eq. (10).
 
 use crate::chart::StabilityChart;
-use crate::plot::{Figure, LineStyle, count_color, count_text_color};
+use plot::{Figure, LineStyle, count_color, count_text_color};
 
 /// The chart as SVG; `mark` is an optional `(kp, kdp)` to show (a design).
 pub fn chart_svg(chart: &StabilityChart, mark: Option<(f64, f64)>) -> String {

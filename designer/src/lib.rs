@@ -27,7 +27,6 @@ pub mod mode;
 pub mod noise;
 pub mod pade;
 pub mod pareto;
-pub mod plot;
 pub mod position_only;
 pub mod sampled;
 pub mod simulate;

@@ -12,8 +12,8 @@
 use std::error::Error;
 use std::path::Path;
 
-use designer::plot::{Figure, LineStyle, series_color};
 use models::{Plant, Rk4};
+use plot::{Figure, LineStyle, series_color};
 
 /// Sample period, s (1 kHz).
 const DT_S: f64 = 1e-3;

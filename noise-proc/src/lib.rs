@@ -9,9 +9,9 @@
 //! lockstep run gives the same noise whatever the timing, and any sample can
 //! be recomputed on its own.
 
+use bus::message::{MAX_COORDINATES, StateSample};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
-use wire::bus::message::{MAX_COORDINATES, StateSample};
 
 /// One noise definition: power and sample time.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,12 +4,12 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
+use bus::args::{BusArgs, seconds};
+use bus::port::{MEASUREMENT, SENSOR};
+use bus::relay::{closing_line, relay};
+use bus::{Bus, nodes, os};
 use clap::Parser;
 use noise_proc::NoiseInjector;
-use wire::bus::args::{BusArgs, seconds};
-use wire::bus::port::{MEASUREMENT, SENSOR};
-use wire::bus::relay::{closing_line, relay};
-use wire::bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 
 /// The sensor-noise injector: i.i.d. Gaussian samples of variance P / Ts,

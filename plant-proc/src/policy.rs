@@ -24,7 +24,7 @@
 
 use std::collections::VecDeque;
 
-use wire::bus::message::{Command, MAX_INPUTS};
+use bus::message::{Command, MAX_INPUTS};
 
 use crate::sim::Switch;
 use crate::stats::RunStats;

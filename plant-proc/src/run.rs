@@ -4,8 +4,8 @@
 //! [`Run::measurement`], [`Run::admit`] the commands that arrive, and
 //! [`Run::close`] the tick.
 
+use bus::message::{Command, MAX_COORDINATES, StateSample};
 use serde::{Deserialize, Serialize};
-use wire::bus::message::{Command, MAX_COORDINATES, StateSample};
 
 use crate::policy::{Notice, PolicyConfig, TickPolicy};
 use crate::sim::PlantSim;
@@ -121,7 +121,7 @@ impl Run {
     }
 
     /// The measured figures so far.
-    pub fn timing(&self, usage: wire::bus::os::Usage, wall_s: f64) -> Timing {
+    pub fn timing(&self, usage: bus::os::Usage, wall_s: f64) -> Timing {
         self.stats.timing(usage, wall_s)
     }
 

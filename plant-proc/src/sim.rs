@@ -2,8 +2,8 @@
 //! (the same model code the designer linearizes), with `u` held piecewise
 //! constant between the instants commands arrived.
 
+use bus::message::{MAX_INPUTS, StateSample};
 use models::{Plant, Rk4};
-use wire::bus::message::{MAX_INPUTS, StateSample};
 
 /// A command taking effect `offset_ns` after the start of a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,9 +5,9 @@
 //! identical between lockstep runs; [`Timing`] (latencies, lateness, CPU)
 //! is measured on the machine and differs from run to run.
 
+use bus::os::Usage;
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
-use wire::bus::os::Usage;
 
 /// Accumulates per-tick figures; allocates only in [`RunStats::new`].
 #[derive(Debug, Clone)]

@@ -4,7 +4,7 @@
 //! an input limit U, a value beyond `[-U, U]` is clamped to it. Each outcome
 //! is counted in the summary and announced as a plant event.
 
-use wire::bus::message::Command;
+use bus::message::Command;
 
 /// What the plant does with one command.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,7 +36,7 @@ pub fn validate(command: &Command, inputs: usize, limit: Option<f64>) -> Verdict
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wire::bus::message::StateSample;
+    use bus::message::StateSample;
 
     fn command(u: &[f64]) -> Command {
         Command::answering(&StateSample::new(7, 7_000_000, &[0.0, 0.0], &[0.0, 0.0]), u)

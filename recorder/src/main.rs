@@ -6,6 +6,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use bus::args::BusArgs;
+use bus::message::{Command, PlantEvent, StateSample, check_capacity};
+use bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
 use clap::Parser;
 use recorder::mechanism::Mechanism;
 use recorder::scene;
@@ -13,15 +16,12 @@ use recorder::stream::Recorder;
 use rerun::RecordingStream;
 use rerun::blueprint::Blueprint;
 use rerun::sink::{FileSink, FileSinkOptions};
-use wire::bus::args::BusArgs;
-use wire::bus::message::{Command, PlantEvent, StateSample, check_capacity};
-use wire::bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
 
 /// Samples in one drain of the three streams that mean the recorder falls
 /// behind (a quarter of each stream's buffer).
 const BEHIND: usize = 3 * MAX_BUFFER / 4;
-use wire::bus::relay::clock_gone;
-use wire::bus::{Bus, nodes, os};
+use bus::relay::clock_gone;
+use bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::{ControllerFile, PlantFile};
 

@@ -5,10 +5,10 @@
 
 use std::time::Duration;
 
+use bus::message::{Command, EventKind, MAX_COORDINATES, PlantEvent, StateSample};
 use rerun::{
     Boxes2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult, Scalars, TextLog, TextLogLevel, TimeColumn,
 };
-use wire::bus::message::{Command, EventKind, MAX_COORDINATES, PlantEvent, StateSample};
 
 use crate::batch::{Columns, Losses};
 use crate::mechanism::Mechanism;

@@ -26,7 +26,7 @@ build_release() {
 # pdp-timing, noise-study, raw-chain, pdp-domain), in one build with one
 # feature set: tests/src/stack.rs builds exactly this, so a script after the
 # tests (or the tests after a script) compiles nothing.
-BUILD_BINS=(--bins -p plant-proc -p noise-proc -p controller-proc -p recorder -p bench -p designer -p wire --features wire/bus)
+BUILD_BINS=(--workspace --bins)
 build_stack() {
     build_release "${BUILD_BINS[@]}"
 }

@@ -16,7 +16,7 @@ PLACEMENTS="none one split"
 DEFAULT_WALL_PLACEMENT=one
 DEFAULT_LOCKSTEP_PLACEMENT=one
 
-# The wake paths (wire::bus::wake), and why a comma-separated LIST of them
+# The wake paths (bus::wake), and why a comma-separated LIST of them
 # is not one (nothing if it is).
 WAKE_PATHS="futex fd-poll timed-wait"
 wake_paths_error() {

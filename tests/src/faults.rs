@@ -4,9 +4,9 @@
 
 use std::time::{Duration, Instant};
 
-use wire::bus::message::{EventKind, PlantEvent};
-use wire::bus::port::{EVENTS, MEASUREMENT};
-use wire::bus::{Bus, Domain, Inlet, os};
+use bus::message::{EventKind, PlantEvent};
+use bus::port::{EVENTS, MEASUREMENT};
+use bus::{Bus, Domain, Inlet, os};
 
 use crate::stack::stack_processes;
 
@@ -54,7 +54,7 @@ impl EventWatch {
     pub fn join(domain: &str) -> Self {
         let domain = Domain::new(domain).expect("test domain");
         let bus = Bus::join(&domain, "test-event-watch").expect("join the domain");
-        let inlet = bus.inlet(EVENTS, wire::bus::port::MAX_BUFFER).expect("events inlet");
+        let inlet = bus.inlet(EVENTS, bus::port::MAX_BUFFER).expect("events inlet");
         Self { inlet, _bus: bus, seen: Vec::new() }
     }
 

@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use bus::message::{Command, MAX_INPUTS};
 use controller_proc::{Controller, Velocity};
 use models::Plant;
 use noise_proc::NoiseInjector;
@@ -14,7 +15,6 @@ use plant_proc::sim::PlantSim;
 use plant_proc::stats::Outcome;
 use plant_proc::timing::{Schedule, TimingTrace, TraceHeader};
 use plant_proc::watchdog::{AfterTrip, SafeState};
-use wire::bus::message::{Command, MAX_INPUTS};
 use wire::law::{ControlLaw, DelayRounding};
 use wire::{ControllerFile, PlantFile};
 

@@ -20,11 +20,9 @@ pub fn bin_dir() -> &'static PathBuf {
         let dir = exe.ancestors().nth(2).expect("target/<profile>").to_path_buf();
         let release = dir.file_name().is_some_and(|n| n == "release");
         let status = Command::new(env!("CARGO"))
-            .args(["build", "--quiet", "--locked", "--bins"])
-            .args(release.then_some("--release"))
             // scripts/lib/env.sh's BUILD_BINS: one feature set for both.
-            .args(["-p", "plant-proc", "-p", "noise-proc", "-p", "controller-proc", "-p", "recorder", "-p", "bench"])
-            .args(["-p", "designer", "-p", "wire", "--features", "wire/bus"])
+            .args(["build", "--quiet", "--locked", "--workspace", "--bins"])
+            .args(release.then_some("--release"))
             .current_dir(root())
             .status()
             .expect("cargo build");
@@ -222,8 +220,8 @@ fn leftovers(domain: &str) -> Result<(), String> {
     if !processes.is_empty() {
         return Err(format!("processes of domain {domain} left running: {processes:?}"));
     }
-    let d = wire::bus::Domain::new(domain).expect("test domain");
-    let files = wire::bus::cleanup::files_of(&d);
+    let d = bus::Domain::new(domain).expect("test domain");
+    let files = bus::cleanup::files_of(&d);
     if !files.is_empty() {
         return Err(format!("files of domain {domain} left: {files:?}"));
     }

@@ -128,7 +128,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
     }
 }
 
-/// Wake paths, placements and CPUs (`wire::bus::args`): an unknown name or
+/// Wake paths, placements and CPUs (`bus::args`): an unknown name or
 /// a CPU this machine does not have stops every bus program and the
 /// launcher with one line, before anything joins a domain.
 #[test]

@@ -15,13 +15,13 @@
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use bus::message::{EventKind, PlantEvent};
+use bus::os;
 use stack_tests::faults::{EventWatch, first_measurement, pid_of, sigkill};
 use stack_tests::reference::{Scenario, root};
 use stack_tests::stack::{
     Finished, Launched, assert_nothing_left, bin_dir, exclusive, launch, run_stack, unique_domain,
 };
-use wire::bus::message::{EventKind, PlantEvent};
-use wire::bus::os;
 
 /// The watchdog limit of these runs, ticks (the default).
 const W: u64 = 20;
@@ -229,7 +229,7 @@ fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
     }
     // The processes that noticed removed the dead plant's resources; only
     // the management segment iceoryx2 keeps by design remains.
-    let left = wire::bus::cleanup::files_of(&wire::bus::Domain::new(&domain).expect("domain"));
+    let left = bus::cleanup::files_of(&bus::Domain::new(&domain).expect("domain"));
     assert!(left.iter().all(|f| f.to_string_lossy().ends_with("global_mgmt")), "{left:?}");
     let clean =
         Command::new(bin_dir().join("pdp-domain")).args(["clean", "--domain", &domain]).status().expect("clean");

@@ -10,6 +10,9 @@ use nalgebra::DMatrix;
 use stack_tests::counting::{Counting, allocations_in};
 use stack_tests::reference::root;
 
+use bus::message::StateSample;
+use bus::port::MEASUREMENT;
+use bus::{Bus, Domain, WakePath};
 use controller_proc::{Controller, Velocity};
 use noise_proc::NoiseInjector;
 use plant_proc::policy::PolicyConfig;
@@ -17,9 +20,6 @@ use plant_proc::run::{Keep, Run};
 use plant_proc::sim::PlantSim;
 use plant_proc::timing::TraceHeader;
 use plant_proc::watchdog::{AfterTrip, SafeState};
-use wire::bus::message::StateSample;
-use wire::bus::port::MEASUREMENT;
-use wire::bus::{Bus, Domain, WakePath};
 use wire::law::{ControlLaw, DelayRounding};
 use wire::{ControllerFile, PlantFile};
 
@@ -137,7 +137,7 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             (seen, publish, receive)
         };
         // Clean up first, so that a failing assertion leaves nothing behind.
-        let left = wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup");
+        let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
         assert!(left.is_empty(), "{wake:?}: {left:?}");
         assert_eq!(seen, (0..1100).sum::<u64>(), "{wake:?}: every sample arrived");
         assert_eq!(receive, 0, "{wake:?}: waiting and draining allocated {receive} times in 1000 rounds");

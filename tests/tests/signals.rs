@@ -53,7 +53,7 @@ fn interrupt(tag: &str, whole_group: bool) {
             let _ = launcher.kill();
             let _ = Command::new("pkill").args(["-KILL", "-f", &format!("--domain {domain}$")]).status();
             std::thread::sleep(Duration::from_millis(200));
-            let _ = wire::bus::cleanup::remove_leftovers(&wire::bus::Domain::new(&domain).expect("domain"));
+            let _ = bus::cleanup::remove_leftovers(&bus::Domain::new(&domain).expect("domain"));
             let mut text = String::new();
             let _ = launcher.stderr.take().expect("piped").read_to_string(&mut text);
             panic!("the launcher did not stop:\n{text}");

@@ -1,4 +1,4 @@
-//! The wake paths (`wire::bus::wake`): each one wakes an inlet when its
+//! The wake paths (`bus::wake`): each one wakes an inlet when its
 //! topic is notified and lets it sleep out its timeout when not, carries
 //! every tick of the raw chain across three processes, and a domain refuses
 //! a process that asks for a different event concept than the one its
@@ -7,10 +7,10 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use bus::message::StateSample;
+use bus::port::MEASUREMENT;
+use bus::{Bus, Domain, WakePath};
 use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain};
-use wire::bus::message::StateSample;
-use wire::bus::port::MEASUREMENT;
-use wire::bus::{Bus, Domain, WakePath};
 
 const ALL: [WakePath; 3] = [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait];
 
@@ -33,7 +33,7 @@ fn an_inlet_sleeps_out_its_timeout_and_wakes_on_a_notification() {
             assert_eq!(seqs, [7], "{wake:?}");
             assert!(!inlet.wait(Duration::from_millis(5)).expect("wait"), "{wake:?}: the wake-up was consumed");
         }
-        assert!(wire::bus::cleanup::remove_leftovers(&domain).expect("cleanup").is_empty(), "{wake:?}");
+        assert!(bus::cleanup::remove_leftovers(&domain).expect("cleanup").is_empty(), "{wake:?}");
     }
 }
 
@@ -51,7 +51,7 @@ fn a_domain_refuses_a_process_of_another_event_concept() {
         assert!(line.contains("runs another wake-up than unix-datagram (--wake-path fd-poll)"), "{line}");
         assert!(line.contains(&format!("domain {name:?}")), "{line}");
     }
-    assert!(wire::bus::cleanup::remove_leftovers(&futex).expect("cleanup").is_empty());
+    assert!(bus::cleanup::remove_leftovers(&futex).expect("cleanup").is_empty());
 }
 
 /// The raw chain in lockstep on `wake`: 1000 ticks, each answered (the

@@ -27,7 +27,4 @@ pub use plant_file::{
     DipCartParams, LinearPlantSpec, ManipulatorParams, ModelSpec, PlantFile, PublishedDesign, TwoLinkParams,
 };
 
-#[cfg(feature = "bus")]
-pub mod bus;
-#[cfg(feature = "cli")]
 pub mod cli;

@@ -4,7 +4,7 @@
 //! (the crossover) and against the timing scale; the loop latency of every
 //! run.
 
-use designer::plot::{AxisKind, Figure, LegendPosition, LineStyle, series_color};
+use plot::{AxisKind, Figure, LegendPosition, LineStyle, series_color};
 
 use super::{Inputs, coordinate_names};
 use crate::analysis::Cell;

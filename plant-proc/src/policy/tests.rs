@@ -1,4 +1,4 @@
-use wire::bus::message::{Command, StateSample};
+use bus::message::{Command, StateSample};
 
 use super::*;
 use crate::timing::TraceHeader;

@@ -2,16 +2,16 @@
 //! processes in turn, with no iceoryx2. The source and two forked children
 //! pass a message of the stack's sizes (a state sample on the first two
 //! hops, a command on the way back) through futex words in shared memory
-//! (`wire::bus::futex`), each blocking until its word changes; the source
+//! (`bus::futex`), each blocking until its word changes; the source
 //! paces and times the chain exactly as `raw-chain source` does.
 
 use std::time::Duration;
 
+use bus::args::cpu_list;
+use bus::futex::{SharedHops, fork, wait_child};
+use bus::message::{Command, StateSample};
+use bus::os;
 use plant_proc::stats::RunStats;
-use wire::bus::args::cpu_list;
-use wire::bus::futex::{SharedHops, fork, wait_child};
-use wire::bus::message::{Command, StateSample};
-use wire::bus::os;
 use wire::cli::Failure;
 
 use crate::Pace;

@@ -17,12 +17,12 @@ mod source;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use bus::args::BusArgs;
+use bus::message::{Command, StateSample};
+use bus::port::{COMMAND, MEASUREMENT, SENSOR};
+use bus::relay::{Silence, closing_line, relay};
+use bus::{Bus, Inlet, Outlet, os};
 use clap::{Parser, Subcommand, ValueEnum};
-use wire::bus::args::BusArgs;
-use wire::bus::message::{Command, StateSample};
-use wire::bus::port::{COMMAND, MEASUREMENT, SENSOR};
-use wire::bus::relay::{Silence, closing_line, relay};
-use wire::bus::{Bus, Inlet, Outlet, os};
 use wire::cli::{Failure, finish};
 
 /// The raw iceoryx2 three-hop chain: the stack's messages and wake-ups,
@@ -124,7 +124,7 @@ type Upstream = fn(&StateSample) -> u64;
 
 /// A relay of the chain: the stack's relay loop, or the probe's with
 /// `--phases` (the third end reads the upstream's stamp off a sample).
-fn serve<O: std::fmt::Debug + wire::bus::ZeroCopySend + 'static>(
+fn serve<O: std::fmt::Debug + bus::ZeroCopySend + 'static>(
     (name, bus, args, start): (&str, &Bus, &RelayArgs, Instant),
     (input, output, upstream): (&Inlet<StateSample>, &Outlet<O>, Upstream),
     silence: Silence,

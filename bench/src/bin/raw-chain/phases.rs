@@ -19,8 +19,8 @@
 
 use std::time::Duration;
 
-use wire::bus::message::StateSample;
-use wire::bus::{BusError, Inlet, Outlet, os};
+use bus::message::StateSample;
+use bus::{BusError, Inlet, Outlet, os};
 
 /// The phases of the hops one process served, ns, one entry per hop.
 #[derive(Debug, Default)]
@@ -83,12 +83,12 @@ impl Phases {
     }
 }
 
-/// The raw chain's relay with `--phases`: the loop of `wire::bus::relay`
+/// The raw chain's relay with `--phases`: the loop of `bus::relay`
 /// without its peer checks (the run is a benchmark's), stamping each hop;
 /// `upstream` reads the upstream's publish stamp off a sample. Stops after
 /// the end-of-run sample, on SIGINT/SIGTERM, or after `silence` without a
 /// sample.
-pub fn relay<O: std::fmt::Debug + wire::bus::ZeroCopySend + 'static>(
+pub fn relay<O: std::fmt::Debug + bus::ZeroCopySend + 'static>(
     input: &Inlet<StateSample>,
     output: &Outlet<O>,
     silence: Duration,

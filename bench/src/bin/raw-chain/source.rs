@@ -3,13 +3,13 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use bus::handshake::{Expected, await_stack};
+use bus::message::{Command, FLAG_END_OF_RUN, StateSample};
+use bus::port::{COMMAND, MEASUREMENT};
+use bus::{Bus, Domain, Inlet, Outlet, os};
 use clap::Args;
 use plant_proc::stats::{RunStats, Timing};
 use serde::Serialize;
-use wire::bus::handshake::{Expected, await_stack};
-use wire::bus::message::{Command, FLAG_END_OF_RUN, StateSample};
-use wire::bus::port::{COMMAND, MEASUREMENT};
-use wire::bus::{Bus, Domain, Inlet, Outlet, os};
 use wire::cli::Failure;
 
 use crate::Pace;

@@ -5,12 +5,12 @@
 
 use designer::care::lqr;
 use designer::pareto::{ParetoPoint, conditions, filtered_family, kalman_family, log_grid, point};
-use designer::plot::{AxisKind, Figure, LegendPosition, series_color};
 use designer::spectrum::SpectrumOptions;
 use designer::under::design::{TauChoice, design_under};
 use designer::under::noise_optimal::optimize_noise;
 use designer::under::step1::first_order_plant;
 use nalgebra::DMatrix;
+use plot::{AxisKind, Figure, LegendPosition, series_color};
 use serde::Serialize;
 use wire::ControllerFile;
 
@@ -156,7 +156,7 @@ fn figure(families: &[Family], args: &ParetoArgs) -> String {
         let color = series_color(i);
         let points: Vec<(f64, f64)> = f.points.iter().map(|p| (p.decay_rate, p.angle_rms.log10())).collect();
         if points.len() > 1 {
-            fig.line(&points, &designer::plot::LineStyle::solid(&color, 1.5), None);
+            fig.line(&points, &plot::LineStyle::solid(&color, 1.5), None);
         }
         fig.markers(&points, &color, if points.len() > 1 { 3.0 } else { 6.0 }, Some(&f.name));
     }

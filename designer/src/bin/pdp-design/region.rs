@@ -1,9 +1,9 @@
 //! `pdp-design region`: the feasible region of Eq. (36) on the
 //! `(kdp1, kdp2)` plane (Fig. 5).
 
-use designer::plot::{Figure, HalfPlane, LineStyle, series_color};
 use designer::under::sensitivity::sensitivities;
 use designer::under::step1::position_feedback;
+use plot::{Figure, HalfPlane, LineStyle, series_color};
 use serde::Serialize;
 
 use crate::args::{Format, RegionArgs};

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use designer::plot::{Figure, LineStyle, series_color};
 use designer::simulate::{Trajectory, simulate};
+use plot::{Figure, LineStyle, series_color};
 use serde::Serialize;
 use wire::ControllerFile;
 

@@ -1,10 +1,10 @@
 //! `pdp-design sweep`: the rightmost root as the delay varies (Fig. 6).
 
-use designer::plot::{Figure, LineStyle, series_color};
 use designer::sweep::{SweepOptions, tau_sweep};
 use designer::under::design::closed_loop;
 use designer::under::step1::position_feedback;
 use nalgebra::DMatrix;
+use plot::{Figure, LineStyle, series_color};
 use serde::Serialize;
 
 use crate::args::{Format, SweepArgs};

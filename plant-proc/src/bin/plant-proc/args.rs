@@ -3,11 +3,11 @@
 
 use std::path::PathBuf;
 
+use bus::args::BusArgs;
+use bus::message::check_capacity;
 use models::Plant;
 use plant_proc::timing::{Schedule, TimingTrace};
 use wire::PlantFile;
-use wire::bus::args::BusArgs;
-use wire::bus::message::check_capacity;
 use wire::cli::Failure;
 
 /// How the plant keeps time.

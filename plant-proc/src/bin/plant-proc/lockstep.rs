@@ -10,10 +10,10 @@
 
 use std::time::{Duration, Instant};
 
+use bus::message::Command;
+use bus::os;
 use plant_proc::run::Run;
 use plant_proc::timing::Schedule;
-use wire::bus::message::Command;
-use wire::bus::os;
 use wire::cli::Failure;
 
 use crate::ports::{Announcer, Ports};

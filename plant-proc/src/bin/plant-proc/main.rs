@@ -11,13 +11,13 @@ mod wall;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use bus::handshake::{Expected, await_stack};
+use bus::os;
 use plant_proc::policy::PolicyConfig;
 use plant_proc::run::{Keep, Run, Summary};
 use plant_proc::sim::PlantSim;
 use plant_proc::timing::TraceHeader;
 use plant_proc::watchdog::{AfterTrip, SafeState};
-use wire::bus::handshake::{Expected, await_stack};
-use wire::bus::os;
 use wire::cli::{Failure, finish};
 
 use crate::args::{After, Args, Mode, Safe};

@@ -2,16 +2,16 @@
 
 use std::time::{Duration, Instant};
 
+use bus::message::{Command, EventKind, FLAG_END_OF_RUN, PlantEvent};
+use bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
+use bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 use plant_proc::policy::{Notice, PolicyConfig};
 use plant_proc::run::Run;
-use wire::bus::message::{Command, EventKind, FLAG_END_OF_RUN, PlantEvent};
-use wire::bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
-use wire::bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 
 pub struct Ports {
     pub bus: Bus,
     pub commands: Inlet<Command>,
-    measurement: Outlet<wire::bus::message::StateSample>,
+    measurement: Outlet<bus::message::StateSample>,
     events: Outlet<PlantEvent>,
 }
 

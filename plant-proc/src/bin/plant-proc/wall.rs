@@ -5,9 +5,9 @@
 //! closes tick k by the tick policy, then publishes the measurement of
 //! tick k+1.
 
+use bus::message::Command;
+use bus::os;
 use plant_proc::run::Run;
-use wire::bus::message::Command;
-use wire::bus::os;
 use wire::cli::Failure;
 
 use crate::ports::{Announcer, Ports};

@@ -7,8 +7,8 @@
 
 use std::process::ExitCode;
 
-use wire::bus::Domain;
-use wire::bus::cleanup::{files_of, remove_leftovers};
+use bus::Domain;
+use bus::cleanup::{files_of, remove_leftovers};
 use wire::cli::{Failure, finish};
 
 /// A bus domain's files.

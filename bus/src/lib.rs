@@ -1,4 +1,4 @@
-//! The bus between the stack's processes (feature `bus`): iceoryx2 0.10
+//! The bus between the stack's processes: iceoryx2 0.10
 //! publish-subscribe, one service per stream, each paired with an event
 //! service of the same name ("publish, then notify").
 //!

@@ -12,7 +12,7 @@
 //! where you like.
 //!
 //! ```
-//! use designer::plot::{Figure, HalfPlane, LineStyle};
+//! use plot::{Figure, HalfPlane, LineStyle};
 //!
 //! // The paper's inequalities (64) on the (k_dp1, k_dp2) plane.
 //! let mut fig = Figure::new("Fig. 5", "k_dp1", "k_dp2", (-30.0, 30.0), (-30.0, 30.0));

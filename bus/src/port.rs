@@ -105,7 +105,7 @@ impl Bus {
             let left = nodes::members(domain)?;
             for member in &dead {
                 let verb = if left.contains(member) { "could not remove" } else { "removed" };
-                crate::say!("{name}: {verb} what {member} left in domain {:?}", domain.name());
+                wire::say!("{name}: {verb} what {member} left in domain {:?}", domain.name());
             }
         }
         Ok(Self { node, domain: domain.clone() })

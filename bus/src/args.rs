@@ -6,7 +6,7 @@ use std::time::Duration;
 use super::relay::Silence;
 use super::wake::WakePath;
 use super::{DEFAULT_DOMAIN, Domain, os};
-use crate::cli::Failure;
+use wire::cli::Failure;
 
 /// `--domain` and the silence limits.
 #[derive(Debug, Clone, clap::Args)]
