@@ -86,10 +86,9 @@ floor() { # floor NAME PACE RATE SECONDS PLACEMENT
         --summary "$out/$1.json" 2> "$out/$1.source.log" || { cat "$out/$1.source.log" >&2; exit 1; }
 }
 stack() { # stack NAME WAKE MODE RATE SECONDS RECORD PLACEMENT
-    PDP_BIN="$PDP_BIN" scripts/run-stack.sh --plant plants/dip-cart.toml \
-        --controller controllers/dip-cart-pdp-paper.toml --mode "$3" --rate "$4" --duration "$5" --initial 0,0 \
-        --noise-power 1e-9 --velocity-noise-power 1e-9 $rt --record "$6" --summary "$out/$1.json" \
-        --wake-path "$2" --placement "$7" --domain "bl$$-$((++runs_done))" > "$out/$1.log" 2>&1 || { tail -5 "$out/$1.log" >&2; exit 1; }
+    "$PDP_BIN/pdp-stack" run stacks/latency.toml --set run.mode="$3" --set run.rate_hz="$4" --set run.duration_s="$5" \
+        ${rt:+--set placement.rt=true} --record "$6" --summary "$out/$1.json" --set placement.wake_path="$2" \
+        --set placement.preset="$7" --set run.domain="bl$$-$((++runs_done))" > "$out/$1.log" 2>&1 || { tail -5 "$out/$1.log" >&2; exit 1; }
 }
 
 IFS=, read -ra rate_list <<< "$rates"

@@ -5,7 +5,8 @@
 # level and seed, every controller found in controllers/ (the paper's PDP,
 # the fastest and the noise-optimal PDP, LQR on a velocity sensor as noisy
 # as the angles and 100 times noisier, LQR differencing the angles, LQR on
-# a filtered derivative, LQG), each a full stack run (scripts/run-stack.sh).
+# a filtered derivative, LQG), each a full stack run (pdp-stack run
+# stacks/noise-point.toml with the point's fields set).
 # The wall runs record their timing traces; a timing model is fitted to
 # them; the replays and synthetic timings run in lockstep. Then a report in
 # DIR: report.md (the verdict per timing and level, the crossover in the
@@ -80,6 +81,9 @@ fi
 plan=$("$BIN/noise-study" plan "${plan_args[@]}") || exit $?
 study=$out/study.json
 read -r rate run_s window initial < <(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); g = lambda v: f"{v:g}"; print(g(s["rate_hz"]), g(s["duration_s"]), g(s["window_start_s"]), ",".join(g(v) for v in s["initial"]))' "$study")
+# The fields every point shares (stacks/noise-point.toml holds the rest).
+point=(--set plant.file="$plant" --set run.rate_hz="$rate" --set run.duration_s="$run_s"
+    --set output.window_start_s="$window" --set plant.initial="[$initial]")
 
 done_already() { [ -f "$1" ] && grep -q '"completed": true' "$1"; }
 # A wall run costs its duration plus about 1 s to start and stop the set;
@@ -98,12 +102,12 @@ finished=0 t_start=$SECONDS expected_done=0
 run_one() { # id controller velocity power vpower seed summary mode timing_out replay
     local id=$1 controller=$2 velocity=$3 power=$4 vpower=$5 seed=$6 summary=$7 mode=$8 timing_out=$9 replay=${10}
     local extra=() status=0 t0=$SECONDS
-    [ "$timing_out" = - ] || extra+=(--timing-trace "$timing_out.partial")
-    [ "$replay" = - ] || extra+=(--replay "$replay")
-    PDP_BIN="$BIN" scripts/run-stack.sh --plant "$plant" --controller "$controller" --velocity "$velocity" \
-        --mode "$mode" --rate "$rate" --duration "$run_s" --window-start "$window" --initial "$initial" \
-        --noise-power "$power" --velocity-noise-power "$vpower" --seed "$seed" "${extra[@]}" \
-        --label "$id" --summary "$summary.partial" --domain "bench-noise-$$" > "$out/runs/$id.log" 2>&1 || status=$?
+    [ "$timing_out" = - ] || extra+=(--set output.timing_trace="$timing_out.partial")
+    [ "$replay" = - ] || extra+=(--set run.replay="$replay")
+    "$BIN/pdp-stack" run stacks/noise-point.toml "${point[@]}" --set controller.file="$controller" \
+        --set controller.velocity="$velocity" --set run.mode="$mode" --set noise.position_power="$power" \
+        --set noise.velocity_power="$vpower" --set noise.seed="$seed" "${extra[@]}" \
+        --set run.label="$id" --summary "$summary.partial" --set run.domain="bench-noise-$$" > "$out/runs/$id.log" 2>&1 || status=$?
     if [ "$status" = 130 ] || [ "$status" = 143 ]; then
         echo "bench-noise: interrupted during $id; $finished runs finished now. Run the same command again to resume." >&2
         exit 130
@@ -142,12 +146,13 @@ if [ -n "$recordings" ]; then
         base="$out/recordings/${pick}_P=${level}"
         [ -f "${base}_replay.rrd" ] && continue
         step "recording $pick on the wall clock at P = $level from q = ($start), then its replay"
-        common=(--plant "$plant" --controller "${f[1]}" --velocity "${f[2]}" --rate "$rate" --duration "$run_s"
-            --initial "$start" --noise-power "$level" --velocity-noise-power "${f[4]}" --seed 1 --domain "bench-noise-$$")
-        PDP_BIN="$BIN" scripts/run-stack.sh "${common[@]}" --mode wall --timing-trace "${base}_wall.timing" \
-            --label "$pick, P = $level, wall clock" --record "save:${base}_wall.rrd" > "${base}_wall.log" 2>&1 \
-            && PDP_BIN="$BIN" scripts/run-stack.sh "${common[@]}" --mode replay --replay "${base}_wall.timing" \
-                --label "$pick, P = $level, wall replayed" --record "save:${base}_replay.rrd" > "${base}_replay.log" 2>&1 \
+        common=(stacks/noise-point.toml "${point[@]}" --set controller.file="${f[1]}" --set controller.velocity="${f[2]}"
+            --set plant.initial="[$start]" --set noise.position_power="$level" --set noise.velocity_power="${f[4]}"
+            --set noise.seed=1 --set run.domain="bench-noise-$$")
+        "$BIN/pdp-stack" run "${common[@]}" --set run.mode=wall --set output.timing_trace="${base}_wall.timing" \
+            --set run.label="$pick, P = $level, wall clock" --record "save:${base}_wall.rrd" > "${base}_wall.log" 2>&1 \
+            && "$BIN/pdp-stack" run "${common[@]}" --set run.mode=replay --set run.replay="${base}_wall.timing" \
+                --set run.label="$pick, P = $level, wall replayed" --record "save:${base}_replay.rrd" > "${base}_replay.log" 2>&1 \
             || echo "bench-noise: recording $pick failed (logs ${base}_*.log)" >&2
     done
 fi

@@ -18,9 +18,8 @@ for i in $(seq 1 "$runs"); do
     for rec in none save; do
         record=none; [ "$rec" = save ] && record="save:$out/run-$i.rrd"
         step "run $i, recorder: $rec"
-        PDP_BIN="$BIN" scripts/run-stack.sh --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
-            --mode wall --rate 1000 --duration "$secs" --initial 0.05,0.05 --noise-power 1e-9 \
-            --label "$rec" --summary "$out/$rec-$i.json" --record "$record" 2>&1 | grep -E "^(recorder|plant-proc):" >&2 || true
+        "$BIN/pdp-stack" run stacks/latency.toml --set run.duration_s="$secs" --set plant.initial=[0.05,0.05] \
+            --set run.label="$rec" --summary "$out/$rec-$i.json" --record "$record" 2>&1 | grep -E "^(recorder|plant-proc):" >&2 || true
     done
 done
 python3 - "$out" <<'PY'

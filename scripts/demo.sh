@@ -113,13 +113,12 @@ step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, n
 if command -v rsvg-convert >/dev/null 2>&1; then
     for f in out/*.svg; do rsvg-convert -w 1000 "$f" -o "${f%.svg}.png"; done
 fi
-# Sensor noise: power P = 1e-9 (rad^2 s) sampled every 1 ms, i.e. a standard
-# deviation of sqrt(P / Ts) = 1e-3 rad on each angle (and 1e-3 rad/s on each
-# angular velocity, which only LQR reads).
-noise=(--noise-power 1e-9 --velocity-noise-power 1e-9 --seed 1)
-stack=(--plant plants/dip-cart.toml --mode wall --rate 1000 --duration 10 --initial 0.05,0.05)
-# Recording: live to a viewer listening on 127.0.0.1:9876 (start one with
-# `rerun`), else to out/*.rrd. PDP_RECORD=none turns it off.
+# The stack runs are stack files (stacks/README.md): sensor noise of power
+# P = 1e-9 (rad^2 s) sampled every 1 ms, i.e. a standard deviation of
+# sqrt(P / Ts) = 1e-3 rad on each angle (and 1e-3 rad/s on each angular
+# velocity, which only LQR reads). Recording: live to a viewer listening on
+# 127.0.0.1:9876 (start one with `rerun`), else to out/*.rrd.
+# PDP_RECORD=none turns it off.
 viewer_listening() { (exec 3<>/dev/tcp/127.0.0.1/9876) 2>/dev/null; }
 record() { # FILE.rrd
     if [ "${PDP_RECORD:-auto}" = none ]; then echo none
@@ -127,16 +126,12 @@ record() { # FILE.rrd
     else echo "save:$1"; fi
 }
 rm -f out/stack-*.rrd
-step "the stack, wall clock at 1 kHz, 10 s, sensor noise: the paper's PDP design"
-PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-pdp-paper.toml \
-    --label "PDP (paper)" --summary out/stack-pdp.json --record "$(record out/stack-pdp.rrd)"
-step "the stack: the LQR baseline, velocities from the (noisy) sensor"
-PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
-    --label "LQR" --summary out/stack-lqr.json --record "$(record out/stack-lqr.rrd)"
-step "the stack: LQR without a velocity sensor (backward difference of the noisy angles)"
-PDP_BIN="$BIN" scripts/run-stack.sh "${stack[@]}" "${noise[@]}" --controller controllers/dip-cart-lqr.toml \
-    --velocity difference --label "LQR (difference)" --summary out/stack-lqr-difference.json \
-    --record "$(record out/stack-lqr-difference.rrd)"
+for run in pdp:"the paper's PDP design" lqr:"the LQR baseline, velocities from the (noisy) sensor" \
+    lqr-difference:"LQR without a velocity sensor (backward difference of the noisy angles)"; do
+    name=${run%%:*}
+    step "the stack (stacks/cart-$name.toml), wall clock at 1 kHz, 10 s, sensor noise: ${run#*:}"
+    "$BIN/pdp-stack" run "stacks/cart-$name.toml" --summary "out/stack-$name.json" --record "$(record "out/stack-$name.rrd")"
+done
 step "run summaries side by side (steady state: the last 5 s)"
 if command -v python3 >/dev/null 2>&1; then
     python3 scripts/lib/compare-summaries.py out/stack-pdp.json out/stack-lqr.json out/stack-lqr-difference.json

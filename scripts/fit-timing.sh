@@ -26,8 +26,7 @@ case "$duration" in ''|*[!0-9.]*) die "--duration $duration: a number of seconds
 build_stack >/dev/null 2>&1 || build_stack
 trace=${out%.toml}.timing
 step "a $duration s wall run at 1 kHz, its timing trace to $trace"
-PDP_BIN="$BIN" scripts/run-stack.sh --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
-    --mode wall --rate 1000 --duration "$duration" --initial 0,0 --noise-power 1e-10 --seed 1 \
-    --timing-trace "$trace" --domain "fit-timing-$$"
+"$BIN/pdp-stack" run stacks/latency.toml --set run.duration_s="$duration" --set noise.position_power=1e-10 \
+    --set noise.velocity_power=0 --set output.timing_trace="$trace" --set run.domain="fit-timing-$$"
 "$BIN/pdp-timing" fit "$trace" --out "$out"
 "$BIN/pdp-timing" show "$trace"

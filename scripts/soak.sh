@@ -48,9 +48,9 @@ rm -f "$out/samples.csv" "$out/soak.json" "$out/soak.rrd" "$out/summary.json" "$
 domain="soak-$$"
 echo "soak: $duration s at $rate Hz with the recorder, sampling every $interval s; output in $out" >&2
 
-PDP_BIN=$PDP_BIN scripts/run-stack.sh --plant plants/dip-cart.toml --controller controllers/dip-cart-pdp-paper.toml \
-    --mode wall --rate "$rate" --duration "$duration" --initial 0.05,0.05 --noise-power "$noise" \
-    --domain "$domain" --summary "$out/summary.json" --record "stream:$out/soak.rrd" 2> "$out/stack.log" &
+"$PDP_BIN/pdp-stack" run stacks/latency.toml --set run.rate_hz="$rate" --set run.duration_s="$duration" \
+    --set plant.initial=[0.05,0.05] --set noise.position_power="$noise" --set noise.velocity_power=0 \
+    --set run.domain="$domain" --summary "$out/summary.json" --record "stream:$out/soak.rrd" 2> "$out/stack.log" &
 launcher=$!
 # The launcher stops its set on SIGTERM; stop it whenever this script ends early.
 stop_launcher() { kill -TERM "$launcher" 2>/dev/null || true; wait "$launcher" 2>/dev/null || true; }
@@ -60,7 +60,7 @@ trap stop_launcher EXIT
 # The set's PIDs, from the launcher's line (it prints it once all started).
 pids=
 for _ in $(seq 100); do
-    pids=$(sed -n "s/^run-stack: domain $domain: //p" "$out/stack.log")
+    pids=$(sed -n "s/^pdp-stack: domain $domain: //p" "$out/stack.log")
     [ -n "$pids" ] && break
     sleep 0.1
 done

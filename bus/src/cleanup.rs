@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use iceoryx2::node::NodeCleanupFailure;
 use iceoryx2::prelude::*;
 
 use super::{BusError, Domain};
@@ -58,7 +59,12 @@ pub fn remove_leftovers(domain: &Domain) -> Result<Vec<PathBuf>, BusError> {
         ));
     }
     for view in dead {
-        view.try_remove_stale_resources().map_err(|e| BusError::new("remove stale resources", e))?;
+        // Another process of the domain (a peer that saw the death) may
+        // have removed them meanwhile.
+        match view.try_remove_stale_resources() {
+            Ok(()) | Err(NodeCleanupFailure::ResourcesAlreadyCleanedUp) => {}
+            Err(e) => return Err(BusError::new("remove stale resources", e)),
+        }
     }
     // SAFETY: no process of this domain is alive (checked above), which is
     // the condition iceoryx2 states for removing the management segment.

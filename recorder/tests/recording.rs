@@ -81,10 +81,10 @@ fn a_streamed_recording_without_footer_holds_the_same() {
     check_recording("stream");
 }
 
-/// A lockstep run recorded through `--record SINK:FILE`, decoded.
+/// A lockstep run recorded through `output.record = "SINK:FILE"`, decoded.
 fn check_recording(sink: &str) {
     let s = dip(3.0);
-    let run = launch(&s, "lockstep", &["--record", &format!("{sink}:{{dir}}/run.rrd")]);
+    let run = launch(&s, "lockstep", &[&format!("output.record={sink}:{{dir}}/run.rrd")]);
     let rrd = run.dir.join("run.rrd");
     let keep = run.dir.clone();
     let done = run.finish(true);
@@ -137,8 +137,10 @@ fn check_recording(sink: &str) {
 
 #[test]
 fn killing_the_recorder_leaves_the_loop_unaffected() {
-    let s = dip(30.0);
-    let run = launch(&s, "lockstep", &["--record", "save:{dir}/run.rrd"]);
+    // Long enough that the kill lands mid-run: lockstep with the recorder
+    // runs at some 40,000 ticks/s here.
+    let s = dip(120.0);
+    let run = launch(&s, "lockstep", &["output.record=save:{dir}/run.rrd"]);
     let start = Instant::now();
     let recorder = loop {
         let found = processes_in(&run.domain)
@@ -181,7 +183,8 @@ fn bad_recorder_input_is_one_line_and_status_2() {
         assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
         assert!(stderr.lines().count() == 1 && stderr.contains(expected), "{flags:?}: {stderr}");
     }
-    let out = stack_tests::stack::launcher_refusing(&["--record", "bogus"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).starts_with("run-stack: --record bogus"));
+    let out = stack_tests::stack::launcher_refusing(&["output.record=bogus"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.starts_with("pdp-stack: ") && stderr.contains(": output.record: \"bogus\": use save:"), "{stderr}");
 }

@@ -18,7 +18,7 @@ use plant_proc::watchdog::{AfterTrip, SafeState};
 use wire::law::{ControlLaw, DelayRounding};
 use wire::{ControllerFile, PlantFile};
 
-/// What one run is made of (the flags of `scripts/run-stack.sh`).
+/// What one run is made of (the fields of its stack file: `stack::stack_file`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// Plant file, relative to the workspace root.

@@ -1,8 +1,9 @@
-//! Process sets for the tests: `scripts/run-stack.sh` on the binaries of
-//! this build, one domain per run, and the checks that nothing is left
-//! behind (no process, no iceoryx2 file).
+//! Process sets for the tests: a stack file per run (written from a
+//! [`Scenario`]), `pdp-stack run` on the binaries of this build, one domain
+//! per run, and the checks that nothing is left behind (no process, no
+//! iceoryx2 file).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, MutexGuard, OnceLock};
@@ -19,7 +20,20 @@ pub fn bin_dir() -> &'static PathBuf {
         let exe = std::env::current_exe().expect("test executable");
         let dir = exe.ancestors().nth(2).expect("target/<profile>").to_path_buf();
         let release = dir.file_name().is_some_and(|n| n == "release");
-        let status = Command::new(env!("CARGO"))
+        let mut cargo = Command::new(env!("CARGO"));
+        // The variables cargo sets for this test (CARGO_MANIFEST_DIR,
+        // CARGO_PKG_NAME, ...) would reach the build scripts that watch them
+        // (ring's does), which would then run again, and everything above
+        // them (rerun, the recorder) be rebuilt: in this build and in the
+        // next one from a shell. Build as a shell would.
+        for (key, _) in std::env::vars_os() {
+            let key = key.to_string_lossy();
+            let keep = ["CARGO_TARGET_DIR", "CARGO_HOME", "CARGO_TERM_COLOR"].contains(&key.as_ref());
+            if (key.starts_with("CARGO_") || key.starts_with("__CARGO")) && !keep {
+                cargo.env_remove(key.as_ref());
+            }
+        }
+        let status = cargo
             // scripts/lib/env.sh's BUILD_BINS: one feature set for both.
             .args(["build", "--quiet", "--locked", "--workspace", "--bins"])
             .args(release.then_some("--release"))
@@ -92,51 +106,78 @@ pub struct Launched {
     _one: Option<MutexGuard<'static, ()>>,
 }
 
-/// Starts `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags, in a
-/// fresh domain, writing the summary and trace to a scratch folder
-/// ([`Launched::dir`]; `{dir}` in `extra` is replaced by it).
-pub fn launch(s: &Scenario, mode: &str, extra: &[&str]) -> Launched {
-    start(s, mode, extra, Some(exclusive()))
+/// Starts `pdp-stack run` on the stack file of `s` in `mode` with the
+/// `--set KEY=VALUE` overrides `sets`, in a fresh domain, writing the
+/// summary and trace to a scratch folder ([`Launched::dir`]; `{dir}` in
+/// `sets` is replaced by it).
+pub fn launch(s: &Scenario, mode: &str, sets: &[&str]) -> Launched {
+    start(s, mode, sets, Some(exclusive()))
 }
 
 /// Like [`launch`], a second stack while `first` runs (in a domain of its
 /// own; `first` holds the one-stack-at-a-time lock for both).
-pub fn launch_alongside(first: &Launched, s: &Scenario, mode: &str, extra: &[&str]) -> Launched {
+pub fn launch_alongside(first: &Launched, s: &Scenario, mode: &str, sets: &[&str]) -> Launched {
     assert!(first._one.is_some(), "launched with `launch`");
-    start(s, mode, extra, None)
+    start(s, mode, sets, None)
 }
 
-fn start(s: &Scenario, mode: &str, extra: &[&str], one: Option<MutexGuard<'static, ()>>) -> Launched {
+/// The stack file of `s` in `mode`, in `domain`, with its summary and
+/// trace in `dir`.
+pub fn stack_file(s: &Scenario, mode: &str, domain: &str, dir: &Path) -> String {
+    let path = |p: &str| toml_str(&root().join(p).display().to_string());
+    let initial = s.initial.iter().map(|q| format!("{q:?}")).collect::<Vec<_>>().join(", ");
+    let fault = s.fault_nan_from.map_or(String::new(), |n| format!("fault_nan_from = {n}\n"));
+    format!(
+        "[run]\nmode = \"{mode}\"\nrate_hz = {}\nduration_s = {:?}\ndomain = \"{domain}\"\n\n\
+         [plant]\nfile = {}\ninitial = [{initial}]\n\n\
+         [controller]\nfile = {}\nvelocity = \"{}\"\n{fault}\n\
+         [noise]\nposition_power = {:?}\nvelocity_power = {:?}\nseed = {}\n\n\
+         [output]\nsummary = {}\ntrace = {}\n",
+        s.rate,
+        s.duration,
+        path(s.plant),
+        path(s.controller),
+        velocity_name(s.velocity),
+        s.noise_power,
+        s.velocity_noise_power,
+        s.seed,
+        toml_str(&dir.join("summary.json").display().to_string()),
+        toml_str(&dir.join("trace.csv").display().to_string()),
+    )
+}
+
+/// `text` as a TOML string.
+fn toml_str(text: &str) -> String {
+    format!("{text:?}")
+}
+
+/// `pdp-stack` of this build, with `PDP_BIN` pointing at its programs.
+pub fn pdp_stack() -> Command {
+    let mut cmd = Command::new(bin_dir().join("pdp-stack"));
+    cmd.env("PDP_BIN", bin_dir()).current_dir(root());
+    cmd
+}
+
+fn start(s: &Scenario, mode: &str, sets: &[&str], one: Option<MutexGuard<'static, ()>>) -> Launched {
     let domain = unique_domain(mode);
     let dir = std::env::temp_dir().join(format!("stack-{domain}"));
     std::fs::create_dir_all(&dir).expect("scratch folder");
-    let initial = s.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(",");
-    let extra: Vec<String> = extra.iter().map(|a| a.replace("{dir}", &dir.display().to_string())).collect();
-    let child = Command::new("bash")
-        .arg(root().join("scripts/run-stack.sh"))
-        .args(["--plant", s.plant, "--controller", s.controller, "--mode", mode])
-        .args(["--rate", &s.rate.to_string(), "--duration", &s.duration.to_string(), "--initial", &initial])
-        .args(["--noise-power", &s.noise_power.to_string(), "--seed", &s.seed.to_string()])
-        .args(["--velocity-noise-power", &s.velocity_noise_power.to_string()])
-        .args(["--velocity", velocity_flag(s.velocity)])
-        .args(s.fault_nan_from.iter().flat_map(|n| ["--fault-nan-from".to_owned(), n.to_string()]))
-        .args(["--domain", &domain])
-        .arg("--summary")
-        .arg(dir.join("summary.json"))
-        .arg("--trace")
-        .arg(dir.join("trace.csv"))
-        .args(&extra)
-        .env("PDP_BIN", bin_dir())
-        .current_dir(root())
+    let file = dir.join("stack.toml");
+    std::fs::write(&file, stack_file(s, mode, &domain, &dir)).expect("stack file");
+    let sets = sets.iter().flat_map(|a| ["--set".to_owned(), a.replace("{dir}", &dir.display().to_string())]);
+    let child = pdp_stack()
+        .arg("run")
+        .arg(&file)
+        .args(sets)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("run-stack.sh");
+        .expect("pdp-stack");
     Launched { child: Some(child), domain, dir, _one: one }
 }
 
-/// controller-proc's `--velocity` value.
-fn velocity_flag(v: controller_proc::Velocity) -> &'static str {
+/// `controller.velocity`.
+fn velocity_name(v: controller_proc::Velocity) -> &'static str {
     match v {
         controller_proc::Velocity::Sensor => "sensor",
         controller_proc::Velocity::Difference => "difference",
@@ -144,12 +185,27 @@ fn velocity_flag(v: controller_proc::Velocity) -> &'static str {
 }
 
 impl Launched {
+    /// The launcher's PID.
+    pub fn pid(&self) -> i32 {
+        self.child.as_ref().map_or(0, |c| c.id() as i32)
+    }
+
+    /// Waits for the launcher without checking what it left behind (one
+    /// killed mid-run leaves files for the next run to clean), and removes
+    /// the scratch folder.
+    pub fn abandon(mut self) -> Output {
+        let child = self.child.take().expect("not finished yet");
+        let output = child.wait_with_output().expect("pdp-stack");
+        let _ = std::fs::remove_dir_all(&self.dir);
+        output
+    }
+
     /// Waits for the launcher, reads the summary and trace, removes the
     /// scratch folder unless `keep`, and checks that no process and no
     /// iceoryx2 file of the domain is left.
     pub fn finish(mut self, keep: bool) -> Finished {
         let child = self.child.take().expect("not finished yet");
-        let output = child.wait_with_output().expect("run-stack.sh");
+        let output = child.wait_with_output().expect("pdp-stack");
         let read = |name: &str| std::fs::read_to_string(self.dir.join(name)).ok();
         let finished = Finished {
             summary: read("summary.json").map(|t| serde_json::from_str(&t).expect("summary JSON")),
@@ -176,35 +232,24 @@ impl Drop for Launched {
     }
 }
 
-/// Runs `scripts/run-stack.sh` for `s` in `mode`, with `extra` flags (see
-/// [`launch`]), and checks that nothing is left behind.
-pub fn run_stack(s: &Scenario, mode: &str, extra: &[&str]) -> Finished {
-    launch(s, mode, extra).finish(false)
+/// Runs `s` in `mode` with the overrides `sets` (see [`launch`]), and
+/// checks that nothing is left behind.
+pub fn run_stack(s: &Scenario, mode: &str, sets: &[&str]) -> Finished {
+    launch(s, mode, sets).finish(false)
 }
 
-/// `scripts/run-stack.sh` with placeholder required flags and `extra`, for
-/// the flag checks that refuse a run before anything starts.
-pub fn launcher_refusing(extra: &[&str]) -> Output {
-    Command::new("bash")
-        .arg(root().join("scripts/run-stack.sh"))
-        .args([
-            "--plant",
-            "p",
-            "--controller",
-            "c",
-            "--mode",
-            "wall",
-            "--rate",
-            "1",
-            "--duration",
-            "1",
-            "--initial",
-            "0",
-        ])
-        .args(extra)
-        .env("PDP_BIN", bin_dir())
-        .output()
-        .expect("run-stack.sh")
+/// `pdp-stack check` on the stack file of the paper's pendulum with the
+/// overrides `sets`, for the checks that refuse a run before anything
+/// starts.
+pub fn launcher_refusing(sets: &[&str]) -> Output {
+    let dir = std::env::temp_dir();
+    let file = dir.join(format!("refusing-{}.toml", std::process::id()));
+    let text = stack_file(&Scenario::pendulum_pdp(1.0), "lockstep", "t-refusing", &dir);
+    std::fs::write(&file, text).expect("stack file");
+    let out =
+        pdp_stack().arg("check").arg(&file).args(sets.iter().flat_map(|s| ["--set", s])).output().expect("pdp-stack");
+    let _ = std::fs::remove_file(&file);
+    out
 }
 
 /// Fails if a process or a file of `domain` is left.
@@ -243,7 +288,7 @@ pub fn stack_processes(domain: &str) -> Vec<(i32, String)> {
         let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse().ok()) else { continue };
         if let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) {
             let text = String::from_utf8_lossy(&cmdline).into_owned();
-            if text.contains(&needle) && !text.contains("run-stack.sh") {
+            if text.contains(&needle) && !text.contains("pdp-stack") {
                 found.push((pid, text));
             }
         }

@@ -87,20 +87,22 @@ fn flags_of_noise_proc_controller_proc_and_plant_proc() {
 
 #[test]
 fn flags_of_the_launcher_and_the_domain_tool() {
-    for (args, want) in [
-        (vec!["--restart", "plant"], "run-stack: --restart plant"),
-        (vec!["--max-restarts", "x"], "run-stack: --max-restarts x"),
-        (vec!["--domain", &"d".repeat(33)], "run-stack: --domain"),
-        (vec!["--bogus", "1"], "run-stack: unknown option --bogus"),
-        (vec!["--record", "stream:"], "run-stack: --record stream:"),
-        (vec!["--seed"], "run-stack: --seed: needs a value"),
+    for (set, want) in [
+        (r#"supervision.restart=["plant"]"#, ": supervision.restart: \"plant\": use one of controller, noise"),
+        ("supervision.max_restarts=x", "--set supervision.max_restarts=x: invalid type"),
+        (&format!("run.domain={}", "d".repeat(33)), ": run.domain: \"ddd"),
+        ("output.record=stream:", ": output.record: \"stream:\": use save:FILE.rrd"),
     ] {
-        let out = launcher_refusing(&args);
+        let out = launcher_refusing(&[set]);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.starts_with(want) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(err.starts_with("pdp-stack: ") && err.contains(want), "{set}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{set}: {err}");
     }
-    refused("run-stack.sh", &["--mode", "wall"], "run-stack: --plant is required", "");
+    // The wrapper: an unknown flag, a flag without its value, a missing one.
+    refused("run-stack.sh", &["--bogus", "1"], "run-stack: unknown option --bogus", "");
+    refused("run-stack.sh", &["--seed"], "run-stack: --seed: needs a value", "");
+    refused("run-stack.sh", &["--mode", "wall"], "pdp-stack: -:", "missing field");
     for action in ["files", "clean"] {
         refused("pdp-domain", &[action, "--domain", "../x"], "pdp-domain: --domain", "not allowed");
     }
@@ -144,15 +146,19 @@ fn wake_paths_placements_and_cpus_are_checked() {
         let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
         refused(program, &args, &format!("{program}: --cpu 1-0: range 1-0 runs backwards"), "");
     }
-    for (args, want) in [
-        (vec!["--placement", "spread"], "run-stack: --placement spread: use one of: none one split"),
-        (vec!["--wake-path", "eventfd"], "run-stack: --wake-path eventfd: use futex, fd-poll or timed-wait"),
-        (vec!["--cpu", "9999"], "run-stack: --cpu 9999: CPU 9999 does not exist here"),
+    for (set, want) in [
+        ("placement.preset=spread", "placement.preset: \"spread\": use one of none, one, split"),
+        ("placement.wake_path=eventfd", "placement.wake_path: \"eventfd\": use one of futex, fd-poll, timed-wait"),
+        ("placement.cpus=9999", "placement.cpus: 9999: CPU 9999 does not exist here"),
+        ("placement.plant=1-0", "placement.plant: 1-0: range 1-0 runs backwards"),
     ] {
-        let out = launcher_refusing(&args);
+        let out = launcher_refusing(&[set]);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.starts_with(want) && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(
+            err.starts_with("pdp-stack: ") && err.contains(want) && err.trim_end().lines().count() == 1,
+            "{set}: {err}"
+        );
     }
     for (script, args, want) in [
         ("soak.sh", vec!["--duration", "x"], "soak: --duration x"),

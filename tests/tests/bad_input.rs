@@ -24,12 +24,12 @@ fn dip(controller: &'static str, rate: u32) -> Scenario {
 #[test]
 fn a_controller_that_does_not_fit_the_plant_stops_the_set() {
     // The manipulator's controller has two inputs; the cart has one.
+    // pdp-stack refuses it before any process starts.
     let run = run_stack(&dip("controllers/manipulator-paper.toml", 1000), "lockstep", &[]);
     assert_eq!(run.output.status.code(), Some(2), "{}", run.stderr());
     let stderr = run.stderr();
-    let line = stderr.lines().find(|l| l.starts_with("controller-proc:")).expect("controller's line");
-    assert!(line.contains("manipulator-paper.toml: dof/inputs"), "{line}");
-    assert!(stderr.contains("stopping the set"), "{stderr}");
+    assert!(stderr.starts_with("pdp-stack: ") && stderr.contains("manipulator-paper.toml: dof/inputs"), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
 }
 
 #[test]
@@ -80,9 +80,10 @@ fn unsafe_domain_names_are_refused_by_every_program() {
             assert_eq!(stderr.lines().count(), 1, "{stderr}");
             assert!(stderr.starts_with(&format!("{program}: --domain")), "{stderr}");
         }
-        let out = launcher_refusing(&["--domain", domain]);
-        assert_eq!(out.status.code(), Some(2), "run-stack.sh --domain {domain:?}");
-        assert!(String::from_utf8_lossy(&out.stderr).starts_with("run-stack: --domain"));
+        let out = launcher_refusing(&[&format!("run.domain={domain}")]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "run.domain {domain:?}: {stderr}");
+        assert!(stderr.starts_with("pdp-stack: ") && stderr.contains(": run.domain: "), "{stderr}");
     }
 }
 
@@ -117,9 +118,10 @@ fn flags_of_plant_proc_are_checked_one_line_each() {
 #[test]
 fn launcher_cpu_list_is_checked() {
     for cpus in ["x", "0;1", "$(id)"] {
-        let out = launcher_refusing(&["--cpu", cpus]);
+        let out = launcher_refusing(&[&format!("placement.cpus={cpus}")]);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "--cpu {cpus}: {stderr}");
-        assert!(stderr.starts_with(&format!("run-stack: --cpu {cpus}")) && stderr.lines().count() == 1, "{stderr}");
+        assert_eq!(out.status.code(), Some(2), "placement.cpus {cpus}: {stderr}");
+        let want = format!(": placement.cpus: {cpus}: ");
+        assert!(stderr.starts_with("pdp-stack: ") && stderr.contains(&want) && stderr.lines().count() == 1, "{stderr}");
     }
 }

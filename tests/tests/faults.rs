@@ -4,7 +4,7 @@
 //! - kill -9 of controller-proc or noise-proc in the middle of a run: the
 //!   plant's watchdog trips within W + 2 ticks of the kill (timed from the
 //!   plant's own events) and the summary records it; restarted with the same
-//!   arguments (`run-stack.sh --restart`), the process cleans up after its
+//!   arguments (`supervision.restart`), the process cleans up after its
 //!   dead predecessor, the plant resumes and the pendulum settles again;
 //!   without a restart the launcher stops the set;
 //! - kill -9 of plant-proc: noise-proc, controller-proc and the recorder
@@ -59,7 +59,7 @@ impl Aftermath {
     }
 }
 
-/// Runs the pendulum for 8 s on the wall clock with `extra` flags, kills
+/// Runs the pendulum for 8 s on the wall clock with the overrides `extra`, kills
 /// `program` 1.5 s in, and follows the plant's events to the trip (and the
 /// resume, if `resumes`).
 fn kill_mid_run(program: &str, extra: &[&str], resumes: bool) -> Aftermath {
@@ -110,7 +110,7 @@ fn check_restart(a: &Aftermath, program: &str) {
 
 #[test]
 fn a_killed_controller_without_restart_leaves_the_plant_safe_and_the_set_stopped() {
-    let a = kill_mid_run("controller-proc", &["--watchdog", &W.to_string(), "--safe-state", "zero"], false);
+    let a = kill_mid_run("controller-proc", &[&format!("plant.watchdog_ticks={W}"), "plant.safe_state=zero"], false);
     a.print("controller, no restart");
     check_trip(&a);
     let stderr = a.finished.stderr();
@@ -122,7 +122,7 @@ fn a_killed_controller_without_restart_leaves_the_plant_safe_and_the_set_stopped
 
 #[test]
 fn a_killed_controller_restarted_takes_over_and_the_pendulum_settles() {
-    let a = kill_mid_run("controller-proc", &["--restart", "controller"], true);
+    let a = kill_mid_run("controller-proc", &[r#"supervision.restart=["controller"]"#], true);
     a.print("controller, restarted");
     check_trip(&a);
     check_restart(&a, "controller-proc");
@@ -130,7 +130,7 @@ fn a_killed_controller_restarted_takes_over_and_the_pendulum_settles() {
 
 #[test]
 fn a_killed_noise_injector_restarted_takes_over_and_the_pendulum_settles() {
-    let a = kill_mid_run("noise-proc", &["--restart", "noise"], true);
+    let a = kill_mid_run("noise-proc", &[r#"supervision.restart=["noise"]"#], true);
     a.print("noise-proc, restarted");
     check_trip(&a);
     check_restart(&a, "noise-proc");
@@ -140,7 +140,7 @@ fn a_killed_noise_injector_restarted_takes_over_and_the_pendulum_settles() {
 #[test]
 fn a_controller_sending_nan_is_rejected_counted_and_the_plant_made_safe() {
     let from = 1000;
-    let launched = launch(&Scenario::pendulum_pdp(3.0), "wall", &["--fault-nan-from", &from.to_string()]);
+    let launched = launch(&Scenario::pendulum_pdp(3.0), "wall", &[&format!("controller.fault_nan_from={from}")]);
     let mut watch = EventWatch::join(&launched.domain);
     let rejected = watch.until(EventKind::CommandRejected, |_| true, Duration::from_secs(10)).expect("a rejection");
     let trip = watch.until(EventKind::WatchdogTrip, |e| e.seq >= from, Duration::from_secs(3)).expect("a trip");
@@ -245,14 +245,14 @@ fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
 fn a_killed_noise_injector_in_lockstep_is_restarted_and_the_run_is_unchanged() {
     let mut s = Scenario::pendulum_pdp(60.0);
     s.noise_power = 1e-9;
-    let launched = launch(&s, "lockstep", &["--restart", "noise"]);
+    let launched = launch(&s, "lockstep", &[r#"supervision.restart=["noise"]"#]);
     std::thread::sleep(Duration::from_millis(1500));
     let pid = pid_of("noise-proc", &launched.domain).expect("noise-proc running");
     sigkill(pid);
     let finished = launched.finish(false);
     let stderr = finished.stderr();
     assert_eq!(finished.output.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("noise ended with status 137: restarted it"), "killed mid-run: {stderr}");
+    assert!(stderr.contains("noise ended with status 137: restarting it"), "killed mid-run: {stderr}");
     let (trace, outcome) = stack_tests::reference::run(&s);
     assert_eq!(finished.outcome(), &serde_json::to_value(&outcome).expect("JSON"), "{stderr}");
     assert!(finished.trace.as_deref() == Some(trace.as_str()), "the trace differs from the undisturbed run");

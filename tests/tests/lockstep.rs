@@ -27,7 +27,7 @@ fn scenario(plant: &'static str, controller: &'static str, duration: f64, initia
 fn check(s: &Scenario, bound: f64) {
     let first = run_stack(s, "lockstep", &[]);
     assert!(first.output.status.success(), "{}", first.stderr());
-    let second = run_stack(s, "lockstep", &["--cpu", "0"]);
+    let second = run_stack(s, "lockstep", &["placement.cpus=0"]);
     assert!(second.output.status.success(), "{}", second.stderr());
     let outcome = first.outcome();
     let ticks = (s.duration * f64::from(s.rate)) as u64;

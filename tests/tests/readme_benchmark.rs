@@ -1,19 +1,22 @@
-//! The README's benchmark sections quote the published reports. The noise
-//! benchmark (`docs/noise-benchmark/*.md`, written by `scripts/bench-noise.sh
-//! --publish`): every figure it prints in scientific notation, every
-//! three-digit ratio and every paired factor with its interval appears in
-//! one of them. The latency section (`docs/latency/*.md`, written by
-//! `scripts/bench-latency.sh` and `scripts/hop-phases.sh --publish`): every
-//! decimal figure and every throughput appears in one of them. So a re-run
-//! that changes a report shows here as the README's stale figure.
+//! The benchmark pages' summary sections quote the published reports. The
+//! noise benchmark (`docs/noise-benchmark.md`, its section "The noise
+//! benchmark: what it found"; the reports `docs/noise-benchmark/*.md`,
+//! written by `scripts/bench-noise.sh --publish`): every figure it prints in
+//! scientific notation, every three-digit ratio and every paired factor with
+//! its interval appears in one of them. The latency summary
+//! (`docs/latency.md`, its first section; the reports `docs/latency/*.md`,
+//! written by `scripts/bench-latency.sh` and `scripts/hop-phases.sh
+//! --publish`): every decimal figure and every throughput appears in one of
+//! them. So a re-run that changes a report shows here as the page's stale
+//! figure. (The README quotes no measured figure.)
 
 use stack_tests::reference::root;
 
-/// The text of the README between two headings.
-fn section(readme: &str, from: &str, to: &str) -> String {
-    let start = readme.find(from).unwrap_or_else(|| panic!("README: no heading {from:?}"));
-    let end = readme[start..].find(to).map_or(readme.len(), |e| start + e);
-    readme[start..end].to_owned()
+/// The text of a page between two headings.
+fn section(page: &str, from: &str, to: &str) -> String {
+    let start = page.find(from).unwrap_or_else(|| panic!("no heading {from:?}"));
+    let end = page[start..].find(to).map_or(page.len(), |e| start + e);
+    page[start..end].to_owned()
 }
 
 /// The `figures` that no report (`*.md`) in the folder `dir` holds.
@@ -66,13 +69,13 @@ fn figures(text: &str) -> Vec<String> {
 }
 
 #[test]
-fn the_readme_quotes_the_published_reports() {
-    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
-    let quoted = section(&readme, "## The noise benchmark", "## Timing as data");
+fn the_noise_benchmark_page_quotes_the_published_reports() {
+    let page = std::fs::read_to_string(root().join("docs/noise-benchmark.md")).expect("docs/noise-benchmark.md");
+    let quoted = section(&page, "## The noise benchmark", "## Timing as data");
     let figures = figures(&quoted);
     assert!(figures.len() > 20, "the section's figures: {figures:?}");
     let missing = not_in_reports(&figures, "docs/noise-benchmark");
-    assert!(missing.is_empty(), "README figures in no published report: {missing:?}");
+    assert!(missing.is_empty(), "docs/noise-benchmark.md figures in no published report: {missing:?}");
 }
 
 #[test]
@@ -96,12 +99,12 @@ fn measured(text: &str) -> Vec<String> {
 }
 
 #[test]
-fn the_readme_latency_section_quotes_the_latency_reports() {
-    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
-    let quoted = section(&readme, "## Latency, jitter and rate", "## Watching a run in Rerun");
+fn the_latency_page_summary_quotes_the_latency_reports() {
+    let page = std::fs::read_to_string(root().join("docs/latency.md")).expect("docs/latency.md");
+    let quoted = section(&page, "## Latency, jitter and rate", "## The three chains");
     let figures = measured(&quoted);
     assert!(figures.len() > 10, "the section's figures: {figures:?}");
     let missing = not_in_reports(&figures, "docs/latency");
-    assert!(missing.is_empty(), "README latency figures in no published report: {missing:?}");
+    assert!(missing.is_empty(), "docs/latency.md figures in no published report: {missing:?}");
     assert_eq!(measured("p50 37.6 us, 1.56x, 30341 ticks/s at 1000 Hz, v0.36."), ["37.6", "1.56", "30341", "0.36"]);
 }

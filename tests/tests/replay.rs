@@ -24,7 +24,7 @@ fn scenario() -> Scenario {
 
 /// A lockstep run of `s` replaying the trace at `timing`.
 fn replay(s: &Scenario, timing: &Path) -> stack_tests::stack::Finished {
-    let replayed = run_stack(s, "replay", &["--replay", &timing.display().to_string()]);
+    let replayed = run_stack(s, "replay", &[&format!("run.replay={}", timing.display())]);
     assert!(replayed.output.status.success(), "{}", replayed.stderr());
     replayed
 }
@@ -35,7 +35,7 @@ fn a_replayed_wall_run_is_that_run_again() {
     let dir = std::env::temp_dir().join(format!("replay-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch");
     let timing = dir.join("wall.timing");
-    let wall = run_stack(&s, "wall", &["--timing-trace", &timing.display().to_string()]);
+    let wall = run_stack(&s, "wall", &[&format!("output.timing_trace={}", timing.display())]);
     assert!(wall.output.status.success(), "{}", wall.stderr());
     let recorded = TimingTrace::load(&timing).expect("a timing trace");
     let [on_time, missed, safe] = recorded.state_counts();

@@ -1,16 +1,16 @@
-//! Ctrl-C on the launcher stops the whole set by PID, the plant still writes
-//! its partial summary, and nothing is left behind: whether the signal goes
-//! to the launcher alone (`kill -INT PID`) or, as a terminal's Ctrl-C does,
-//! to its whole process group (every process of the set, and whatever the
-//! launcher is running at that instant).
+//! Ctrl-C on the launcher stops the whole set by PID, in order, the plant
+//! still writes its partial summary, and nothing is left behind: whether the
+//! signal goes to the launcher alone (`kill -INT PID`) or, as a terminal's
+//! Ctrl-C does, to its whole process group (the children have groups of
+//! their own, so the launcher alone decides the order).
 
 use std::io::Read;
 use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use stack_tests::reference::root;
-use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain};
+use stack_tests::reference::Scenario;
+use stack_tests::stack::{assert_nothing_left, exclusive, pdp_stack, stack_file, unique_domain};
 
 #[test]
 fn interrupting_the_launcher_stops_every_process() {
@@ -25,19 +25,18 @@ fn ctrl_c_to_the_whole_group_stops_every_process_and_cleans_up() {
 fn interrupt(tag: &str, whole_group: bool) {
     let _one = exclusive();
     let domain = unique_domain(tag);
-    let summary = std::env::temp_dir().join(format!("{domain}.json"));
-    let mut launcher = Command::new("bash")
-        .arg(root().join("scripts/run-stack.sh"))
-        .args(["--plant", "plants/dip-cart.toml", "--controller", "controllers/dip-cart-lqr.toml"])
-        .args(["--mode", "wall", "--rate", "1000", "--duration", "60", "--initial", "0.05,0.05", "--domain", &domain])
-        .arg("--summary")
-        .arg(&summary)
-        .env("PDP_BIN", bin_dir())
-        .current_dir(root())
+    let dir = std::env::temp_dir().join(format!("stack-{domain}"));
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let s = Scenario { controller: "controllers/dip-cart-lqr.toml", ..Scenario::pendulum_pdp(60.0) };
+    std::fs::write(dir.join("stack.toml"), stack_file(&s, "wall", &domain, &dir)).expect("stack file");
+    let summary = dir.join("summary.json");
+    let mut launcher = pdp_stack()
+        .arg("run")
+        .arg(dir.join("stack.toml"))
         .stderr(Stdio::piped())
         .process_group(0)
         .spawn()
-        .expect("run-stack.sh");
+        .expect("pdp-stack");
     std::thread::sleep(Duration::from_millis(1500));
     // The launcher leads its own group, so its PID is the group's id.
     let target = if whole_group { format!("-{}", launcher.id()) } else { launcher.id().to_string() };
@@ -62,7 +61,7 @@ fn interrupt(tag: &str, whole_group: bool) {
     };
     assert_eq!(status.code(), Some(130), "interrupted run must not report success");
     let text = std::fs::read_to_string(&summary).expect("partial summary written");
-    let _ = std::fs::remove_file(&summary);
+    let _ = std::fs::remove_dir_all(&dir);
     let json: serde_json::Value = serde_json::from_str(&text).expect("summary JSON");
     assert_eq!(json["completed"], false);
     assert!(json["outcome"]["ticks"].as_u64().expect("ticks") < 60_000);

@@ -377,16 +377,17 @@ fn reproduce(md: &mut String, inputs: &Inputs) {
     let initial: Vec<String> = s.initial.iter().map(|v| v.to_string()).collect();
     let _ = writeln!(
         md,
-        "```sh\nscripts/run-stack.sh --mode lockstep --plant {} --controller C --velocity sensor|difference \\\n    \
-         --rate {} --duration {} --window-start {} --initial {} \\\n    \
-         --noise-power P --velocity-noise-power RP --seed N --summary run.json\n```\n",
+        "```sh\npdp-stack run stacks/noise-point.toml --set plant.file={} --set controller.file=C \\\n    \
+         --set controller.velocity=sensor|difference --set run.rate_hz={} --set run.duration_s={} \\\n    \
+         --set output.window_start_s={} --set plant.initial=[{}] --set noise.position_power=P \\\n    \
+         --set noise.velocity_power=RP --set noise.seed=N --summary run.json\n```\n",
         s.plant.display(),
         s.rate_hz,
         s.duration_s,
         s.window_start_s,
         initial.join(",")
     );
-    let _ = writeln!(md, "and a replay adds `--mode replay --replay traces/T.timing`.\n");
+    let _ = writeln!(md, "and a replay adds `--set run.mode=replay --set run.replay=traces/T.timing`.\n");
     let _ = writeln!(md, "| controller | C | velocity | R (velocity noise / P) |\n|---|---|---|---|");
     for c in &s.contenders {
         let _ = writeln!(

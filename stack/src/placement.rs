@@ -1,0 +1,103 @@
+//! Which CPUs each process runs on (each process pins itself: `--cpu`).
+//! The presets, measured in docs/latency.md:
+//!
+//! - `none`: wherever the scheduler puts them;
+//! - `one` (the default, wall and lockstep): the loop (plant, noise,
+//!   controller) on the first CPU, a strictly sequential chain whose hops
+//!   never cross CPUs nor wait for an idle CPU to wake; the recorder, off
+//!   the loop, on the last;
+//! - `split`: the plant and the recorder on the first CPU, the relays on the
+//!   second.
+
+use bus::args::cpu_list;
+use bus::os::allowed_cpus;
+
+use crate::file::PlacementSection;
+
+/// A process's part in the set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Role {
+    /// plant-proc, the clock master.
+    Plant,
+    /// controller-proc.
+    Controller,
+    /// noise-proc.
+    Noise,
+    /// The recorder.
+    Recorder,
+}
+
+impl Role {
+    /// The program.
+    pub fn program(self) -> &'static str {
+        match self {
+            Self::Plant => "plant-proc",
+            Self::Controller => "controller-proc",
+            Self::Noise => "noise-proc",
+            Self::Recorder => "recorder",
+        }
+    }
+
+    /// The short name (stack files, `supervision.restart`, messages).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Plant => "plant",
+            Self::Controller => "controller",
+            Self::Noise => "noise",
+            Self::Recorder => "recorder",
+        }
+    }
+}
+
+/// The presets' names.
+pub const PRESETS: [&str; 3] = ["none", "one", "split"];
+
+/// The CPU list of each role.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Placement {
+    cpus: [Option<String>; 4],
+}
+
+impl Placement {
+    /// The placement of `[placement]`, its CPU lists checked against the
+    /// CPUs this process may use; a refusal names the field.
+    pub fn of(p: &PlacementSection) -> Result<Self, (&'static str, String)> {
+        let allowed = allowed_cpus();
+        let preset = p.preset.as_deref().unwrap_or("one");
+        if !PRESETS.contains(&preset) {
+            return Err(("placement.preset", format!("{preset:?}: use one of {}", PRESETS.join(", "))));
+        }
+        let (first, last) = (allowed.first().copied().unwrap_or(0), allowed.last().copied().unwrap_or(0));
+        let preset_cpu = |role: Role| {
+            let cpu = match (preset, role) {
+                ("none", _) => return None,
+                ("one", Role::Recorder) | ("split", Role::Controller | Role::Noise) => last,
+                _ => first,
+            };
+            Some(cpu.to_string())
+        };
+        let checked = |field: &'static str, list: &Option<String>| -> Result<Option<String>, (&'static str, String)> {
+            match list {
+                None => Ok(None),
+                Some(l) => cpu_list(l, &allowed)
+                    .map(|_| Some(l.clone()))
+                    .map_err(|e| (field, e.trim_start_matches("--cpu ").to_owned())),
+            }
+        };
+        let all = checked("placement.cpus", &p.cpus)?;
+        let own = [
+            checked("placement.plant", &p.plant)?,
+            checked("placement.controller", &p.controller)?,
+            checked("placement.noise", &p.noise)?,
+            checked("placement.recorder", &p.recorder)?,
+        ];
+        let roles = [Role::Plant, Role::Controller, Role::Noise, Role::Recorder];
+        let cpus = std::array::from_fn(|i| own[i].clone().or_else(|| all.clone()).or_else(|| preset_cpu(roles[i])));
+        Ok(Self { cpus })
+    }
+
+    /// The CPUs of `role` (`None`: unpinned).
+    pub fn cpus(&self, role: Role) -> Option<String> {
+        self.cpus[role as usize].clone()
+    }
+}
