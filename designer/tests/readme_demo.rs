@@ -1,9 +1,9 @@
-//! What the README's demo tables print ("What the demo prints"), each
-//! number to its printed digits, from the commands the tables name; the
-//! demo's commands regenerate `controllers/*.toml` byte for byte; and the
-//! sweep's zero crossing against the critical delay (two independent
-//! algorithms: continuation with the argument principle, and the rank-one
-//! factorization of Eqs. 37-42).
+//! What the demo tables of docs/designer.md print ("What the demo prints:
+//! §4.1 and §4.2"), each number to its printed digits, from the commands the
+//! tables name; the demo's commands regenerate `controllers/*.toml` byte for
+//! byte; and the sweep's zero crossing against the critical delay (two
+//! independent algorithms: continuation with the argument principle, and the
+//! rank-one factorization of Eqs. 37-42).
 
 mod common;
 
@@ -14,7 +14,7 @@ fn repo(path: &str) -> String {
     format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `value` as the README prints it, with `decimals` decimals.
+/// `value` as docs/designer.md prints it, with `decimals` decimals.
 fn printed(value: f64, decimals: usize) -> String {
     format!("{value:.decimals$}")
 }
@@ -25,7 +25,7 @@ fn row(v: &Value) -> Vec<f64> {
 
 fn assert_printed(what: &str, value: f64, decimals: usize, readme: &str) {
     let got = printed(value, decimals);
-    println!("{what}: {value} prints as {got} (README: {readme})");
+    println!("{what}: {value} prints as {got} (docs/designer.md: {readme})");
     assert_eq!(got, readme, "{what}");
 }
 
@@ -53,7 +53,7 @@ fn manipulator_rows_of_section_4_1() {
     // Fig. 3: the nonlinear manipulator under the paper's gains.
     let v = common::fig3_simulation(&repo("controllers/manipulator-paper.toml"));
     let last = num(&v[0]["final_deviation"]);
-    println!("Fig. 3: final max|theta| {last:.1e} (README: 4.7e-13)");
+    println!("Fig. 3: final max|theta| {last:.1e} (docs/designer.md: 4.7e-13)");
     assert_eq!(format!("{last:.1e}"), "4.7e-13");
 }
 
@@ -128,7 +128,7 @@ fn pendulum_rows_of_section_4_2() {
         "json",
     ]);
     let (pdp, lqr) = (num(&v[0]["final_deviation"]), num(&v[1]["final_deviation"]));
-    println!("Fig. 7: final max|theta| {pdp:.0e} and {lqr:.0e} (README: 4e-11 and 2e-16)");
+    println!("Fig. 7: final max|theta| {pdp:.0e} and {lqr:.0e} (docs/designer.md: 4e-11 and 2e-16)");
     assert_eq!((format!("{pdp:.0e}"), format!("{lqr:.0e}")), ("4e-11".to_owned(), "2e-16".to_owned()));
 }
 
