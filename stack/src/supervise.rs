@@ -107,12 +107,20 @@ pub fn run(stack: &Stack, bin: &Path, signals: &Signals) -> Result<i32, Failure>
     Ok(if s.interrupted && status == 0 { 130 } else { status })
 }
 
+/// Files of a domain untouched for this long, with no live process in it,
+/// are what a dead run left; younger ones may belong to a process that is
+/// joining right now (an observer started with the run).
+const SETTLED: Duration = Duration::from_secs(1);
+
 /// Before a run: a domain where a stack's process runs is refused; what a
 /// dead run left (a launcher killed with SIGKILL) is removed, and said so.
-/// Other live members (a test's or a user's observer) are left alone.
+/// Other live members (a test's or a user's observer) are left alone, and
+/// so are files too young to be a dead run's (the run's own clean-up at the
+/// end removes them).
 fn make_domain_clean(stack: &Stack) -> Result<(), Failure> {
     let domain = &stack.domain;
-    if cleanup::files_of(domain).is_empty() {
+    let files = cleanup::files_of(domain);
+    if files.is_empty() {
         return Ok(());
     }
     let members = nodes::members(domain).map_err(Failure::failed)?;
@@ -129,7 +137,11 @@ fn make_domain_clean(stack: &Stack) -> Result<(), Failure> {
             alive.join(", ")
         )));
     }
-    let found = cleanup::files_of(domain).len();
+    let age = |f: &std::path::PathBuf| std::fs::metadata(f).and_then(|m| m.modified()).ok()?.elapsed().ok();
+    if files.iter().any(|f| age(f).is_none_or(|a| a < SETTLED)) {
+        return Ok(());
+    }
+    let found = files.len();
     let left = cleanup::remove_leftovers(domain).map_err(Failure::failed)?;
     if !left.is_empty() {
         return Err(Failure::failed(format!("domain {:?}: cannot remove {left:?}", domain.name())));

@@ -121,6 +121,13 @@ fn interrupt(pid: i32) {
 
 #[test]
 fn ctrl_c_during_the_start_stops_everything() {
+    // A shell's background job ignores SIGINT, and so would the launcher
+    // until it takes the signal: the test's own disposition is the default.
+    // SAFETY: signal(2) with a valid signal number and SIG_DFL.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGINT, libc::SIG_DFL);
+    }
     // From before the launcher takes the signals (it dies of SIGINT, having
     // started nothing) to the middle of the plant's wait for the others.
     for after_ms in [0, 5, 20, 60, 150] {
@@ -200,7 +207,9 @@ fn a_launcher_killed_with_sigkill_takes_its_children_along_and_the_next_run_clea
     let d = bus::Domain::new(&domain).expect("domain");
     let left = bus::cleanup::files_of(&d);
     println!("after kill -9 of the launcher: no process, {} files: {left:?}", left.len());
-    // The next run of that domain removes them first, and says so.
+    // The next run of that domain removes them first (once they are a
+    // second old: younger ones could be a joining process's), and says so.
+    std::thread::sleep(Duration::from_millis(1100));
     std::fs::write(&file, stack_file(&Scenario::pendulum_pdp(0.5), "lockstep", &domain, &dir)).expect("stack file");
     let out = pdp_stack().arg("run").arg(&file).output().expect("run");
     let stderr = String::from_utf8_lossy(&out.stderr);
