@@ -19,8 +19,11 @@ pub struct Hop {
     /// When the producer stored it (monotonic ns).
     pub stamp_ns: AtomicU64,
     /// The message's bytes, copied by the producer before the store.
-    pub payload: [AtomicU64; 32],
+    pub payload: [AtomicU64; PAYLOAD_WORDS],
 }
+
+/// The words a hop carries: a state sample's (the largest message).
+pub const PAYLOAD_WORDS: usize = size_of::<crate::message::StateSample>().div_ceil(8);
 
 /// `hops` hops in memory shared with the children of [`fork`].
 pub struct SharedHops {

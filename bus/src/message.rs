@@ -1,14 +1,17 @@
 //! The messages on the bus: plain `#[repr(C)]` structs, fixed capacity, no
 //! pointers, each with an explicit iceoryx2 type name (so two binaries agree
-//! on it). Every sample carries its tick, the simulated time and a monotonic
+//! on it; iceoryx2 also compares the size, so binaries built with another
+//! capacity refuse each other's services). Every sample carries its tick, the simulated time and a monotonic
 //! timestamp of each hop, so latency and staleness are measured, not guessed.
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// The most coordinates a message can carry.
-pub const MAX_COORDINATES: usize = 8;
+/// The most coordinates a message can carry: the 50-DOF chain and the
+/// 20-storey building of `plants/` fit (a sample is then 1 KiB; the hops
+/// copy it in and out of shared memory once each).
+pub const MAX_COORDINATES: usize = 64;
 /// The most inputs a message can carry.
-pub const MAX_INPUTS: usize = 8;
+pub const MAX_INPUTS: usize = 64;
 
 /// Checks that a plant of `dof` coordinates and `inputs` inputs (from the
 /// file `path`) fits in the messages; the reason in one line when not. The

@@ -9,7 +9,7 @@
 //! lockstep run gives the same noise whatever the timing, and any sample can
 //! be recomputed on its own.
 
-use bus::message::{MAX_COORDINATES, StateSample};
+use bus::message::StateSample;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -82,29 +82,56 @@ impl NoiseInjector {
         Self { position: make(position_power), velocity: make(velocity_power) }
     }
 
-    /// The measurement with noise added: position `i` on channel `i`,
-    /// velocity `i` on channel `MAX_COORDINATES + i`.
+    /// The measurement with noise added, each coordinate on its own
+    /// channels ([`position_channel`], [`velocity_channel`]).
     pub fn apply(&self, measurement: &StateSample) -> StateSample {
         let mut sensor = *measurement;
-        let n = measurement.dof as usize;
+        let n = measurement.positions().len();
         let t = measurement.sim_time_ns;
         if let Some(noise) = &self.position {
             for i in 0..n {
-                sensor.q[i] += noise.at(i as u64, t);
+                sensor.q[i] += noise.at(position_channel(i), t);
             }
         }
         if let Some(noise) = &self.velocity {
             for i in 0..n {
-                sensor.qd[i] += noise.at((MAX_COORDINATES + i) as u64, t);
+                sensor.qd[i] += noise.at(velocity_channel(i), t);
             }
         }
         sensor
     }
 }
 
+/// The coordinates whose channels keep the numbering of the 8-coordinate
+/// bus (positions on 0-7, velocities on 8-15), so that seeded runs of the
+/// small plants reproduce across versions.
+const FIRST_CHANNELS: usize = 8;
+
+/// The noise channel of position `i`: `i` for the first eight, `2^32 + i`
+/// beyond.
+pub fn position_channel(i: usize) -> u64 {
+    if i < FIRST_CHANNELS { i as u64 } else { (1 << 32) + i as u64 }
+}
+
+/// The noise channel of velocity `i`: `8 + i` for the first eight,
+/// `2^33 + i` beyond (never a position's).
+pub fn velocity_channel(i: usize) -> u64 {
+    if i < FIRST_CHANNELS { (FIRST_CHANNELS + i) as u64 } else { (1 << 33) + i as u64 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_coordinate_has_channels_of_its_own_and_the_first_eight_keep_theirs() {
+        let n = bus::message::MAX_COORDINATES;
+        let mut all: Vec<u64> = (0..n).map(position_channel).chain((0..n).map(velocity_channel)).collect();
+        assert_eq!((position_channel(7), velocity_channel(0), velocity_channel(7)), (7, 8, 15));
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), 2 * n, "no two channels alike");
+    }
 
     fn moments(xs: &[f64]) -> (f64, f64) {
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;

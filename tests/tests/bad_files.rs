@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use stack_tests::reference::root;
-use stack_tests::stack::{assert_nothing_left, bin_dir};
+use stack_tests::stack::{assert_nothing_left, bin_dir, launcher_refusing};
 
 /// Runs `program` with `args` in a domain of this test's own and checks
 /// the refusal: status 2, one line starting with the program's name, every
@@ -97,32 +97,34 @@ fn broken_controller_files_are_refused_naming_the_field() {
 #[test]
 fn plant_files_are_checked_by_every_program_that_reads_one() {
     let broken = file("broken-plant.toml", "name = \"x\"\n[linear]\nmass = [[1.0]]\nstiffness = [[1.0]]\n");
-    // nine coordinates: fine for the designer, too many for the bus
+    // one coordinate more than a sample holds: fine for the designer, too
+    // many for the bus
+    const N: usize = bus::message::MAX_COORDINATES + 1;
     let eye = |v: f64| {
         format!(
             "[{}]",
-            (0..9)
+            (0..N)
                 .map(|i| format!(
                     "[{}]",
-                    (0..9).map(|j| if i == j { v } else { 0.0 }).map(|x| x.to_string()).collect::<Vec<_>>().join(", ")
+                    (0..N).map(|j| if i == j { v } else { 0.0 }).map(|x| x.to_string()).collect::<Vec<_>>().join(", ")
                 ))
                 .collect::<Vec<_>>()
                 .join(", ")
         )
     };
-    let nine = file(
-        "nine.toml",
-        &format!("name = \"nine\"\n[linear]\nmass = {}\nstiffness = {}\ninput = {}\n", eye(1.0), eye(1.0), eye(1.0)),
+    let too_big = file(
+        "too-big.toml",
+        &format!("name = \"too-big\"\n[linear]\nmass = {}\nstiffness = {}\ninput = {}\n", eye(1.0), eye(1.0), eye(1.0)),
     );
     let controller = show(&root().join("controllers/dip-cart-lqr.toml"));
     for (plant, wants) in [
         (show(&broken), vec!["broken-plant.toml", "input"]),
-        (show(&nine), vec!["nine.toml", "9 coordinates and 9 inputs", "at most 8"]),
+        (show(&too_big), vec!["too-big.toml", "65 coordinates and 65 inputs", "at most 64"]),
         ("no/such/plant.toml".to_owned(), vec!["no/such/plant.toml", "cannot read"]),
     ] {
         let stack = ["--rate=1000", "--duration=1", "--mode=lockstep"].map(String::from);
         let initial =
-            format!("--initial={}", if plant.ends_with("nine.toml") { ["0"; 9].join(",") } else { "0".into() });
+            format!("--initial={}", if plant.ends_with("too-big.toml") { ["0"; N].join(",") } else { "0".into() });
         let plant_args: Vec<String> =
             ["--plant".to_owned(), plant.clone()].into_iter().chain(stack).chain([initial]).collect();
         refused("plant-proc", &plant_args, &wants);
@@ -130,9 +132,13 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
         refused("controller-proc", &args, &wants);
         let args = ["--plant", &plant, "--save", &show(&std::env::temp_dir().join("never.rrd"))].map(String::from);
         refused("recorder", &args, &wants);
+        let out = launcher_refusing(&[&format!("plant.file={plant}")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "pdp-stack, {plant}: {err}");
+        assert!(err.starts_with("pdp-stack: ") && wants.iter().all(|w| err.contains(w)), "pdp-stack: {err}");
     }
     assert_nothing_left("t-bad-files");
-    let _ = (std::fs::remove_file(broken), std::fs::remove_file(nine));
+    let _ = (std::fs::remove_file(broken), std::fs::remove_file(too_big));
 }
 
 /// Timing traces and timing models: a trace of another run (another rate,

@@ -1,6 +1,7 @@
 //! Lockstep runs through the real processes (issue 4): Figs. 3 and 7 with no
-//! noise, reproduced bit for bit by the in-process reference loop, and the
-//! same summary twice.
+//! noise, and the large structures (the 50-DOF chain, the 20-storey
+//! building), reproduced bit for bit by the in-process reference loop, and
+//! the same summary twice.
 
 use stack_tests::reference::{self, Scenario};
 use stack_tests::stack::{launch, launch_alongside, run_stack};
@@ -56,6 +57,25 @@ fn dip_pdp_paper_design_settles_and_matches_the_reference_loop() {
 #[test]
 fn dip_lqr_baseline_settles_and_matches_the_reference_loop() {
     check(&scenario("plants/dip-cart.toml", "controllers/dip-cart-lqr.toml", 20.0, &[0.05, 0.05]), 1e-6);
+}
+
+/// The 50-DOF chain under LQR (`stacks/chain-50-lqr.toml`): 50 coordinates
+/// a sample, through the stack as through the reference loop.
+#[test]
+fn the_50_dof_chain_matches_the_reference_loop() {
+    let mut initial = vec![0.0; 50];
+    initial[49] = 0.1;
+    check(&scenario("plants/chain-50.toml", "controllers/chain-50-lqr.toml", 5.0, &initial), 0.1);
+}
+
+/// The 20-storey building, fully actuated, under the fastest-decay PDP
+/// (`stacks/shear-building-20-pdp.toml`): 20 coordinates, 20 inputs and a
+/// delay line of 10 ticks of 20 positions.
+#[test]
+fn the_20_storey_building_matches_the_reference_loop() {
+    let mut initial = vec![0.0; 20];
+    initial[19] = 0.01;
+    check(&scenario("plants/shear-building-20.toml", "controllers/shear-building-20-pdp.toml", 2.0, &initial), 1e-6);
 }
 
 /// Fig. 3: the manipulator under the gains of Eq. (53) from (0.1, -0.1).

@@ -8,6 +8,7 @@
 use std::time::Duration;
 
 use bus::args::cpu_list;
+use bus::futex::PAYLOAD_WORDS;
 use bus::futex::{SharedHops, fork, wait_child};
 use bus::message::{Command, StateSample};
 use bus::os;
@@ -33,7 +34,7 @@ fn words<T>() -> usize {
 /// or until `from` is silent for [`SILENCE`] (1); with `phases`, prints the
 /// phases of its hops at the end.
 fn relay(hops: &SharedHops, (from, to): (usize, usize), words: usize, phases: Option<&str>) -> i32 {
-    let mut buffer = [0u64; 32];
+    let mut buffer = [0u64; PAYLOAD_WORDS];
     let mut seen = 0;
     let mut timed = Phases::default();
     loop {
@@ -103,7 +104,7 @@ pub fn run(args: &SourceArgs, relay_cpus: Option<Vec<usize>>) -> Result<(), Fail
 
 /// Publishes sample `k` (message k + 1); returns its stamp.
 fn publish(hops: &SharedHops, k: u64) -> u64 {
-    hops.hop(0).put(k as u32 + 1, &[k; 32][..words::<StateSample>()])
+    hops.hop(0).put(k as u32 + 1, &[k; PAYLOAD_WORDS][..words::<StateSample>()])
 }
 
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
