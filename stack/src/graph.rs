@@ -79,11 +79,11 @@ fn describe(stack: &Stack, role: Role) -> String {
     let process = stack.process(role).expect("a planned role");
     let what = match role {
         Role::Plant => format!(
-            "{}, {} coordinates ({}), {} inputs; {} mode, {} s; watchdog {} ticks{}",
+            "{}, {} coordinates ({}), {}; {} mode, {} s; watchdog {} ticks{}",
             s.plant.file.display(),
             stack.coordinates.len(),
-            stack.coordinates.join(", "),
-            stack.inputs,
+            names(&stack.coordinates),
+            count(stack.inputs, "input"),
             s.run.mode.name(),
             s.run.duration_s,
             s.plant.watchdog_ticks,
@@ -101,6 +101,19 @@ fn describe(stack: &Stack, role: Role) -> String {
         Role::Recorder => s.output.record.clone().unwrap_or_default(),
     };
     format!("{:<16} {:<10} {what}", role.program(), cpu(&process.args))
+}
+
+/// `n thing` or `n things`.
+pub fn count(n: usize, thing: &str) -> String {
+    format!("{n} {thing}{}", if n == 1 { "" } else { "s" })
+}
+
+/// The coordinates' names, the middle left out of a long list.
+fn names(all: &[String]) -> String {
+    match all {
+        [first, second, .., last] if all.len() > 6 => format!("{first}, {second}, ..., {last}"),
+        _ => all.join(", "),
+    }
 }
 
 /// The graph as text.

@@ -105,7 +105,7 @@ fn act(action: Action) -> Result<i32, Failure> {
                 let stack = checked(file, &sets)?;
                 let s = &stack.file.stack;
                 println!(
-                    "{}: ok: {} processes in domain {}, {} at {} Hz for {} s; plant {} coordinates, {} inputs; controller {}",
+                    "{}: ok: {} processes in domain {}, {} at {} Hz for {} s; plant {} coordinates, {}; controller {}",
                     file.display(),
                     stack.processes.len(),
                     stack.domain.name(),
@@ -113,7 +113,7 @@ fn act(action: Action) -> Result<i32, Failure> {
                     s.run.rate_hz,
                     s.run.duration_s,
                     stack.coordinates.len(),
-                    stack.inputs,
+                    graph::count(stack.inputs, "input"),
                     stack.taps.map_or("without delay line".to_owned(), |n| format!("with a {n}-tick delay line")),
                 );
             }
