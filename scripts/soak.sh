@@ -11,16 +11,17 @@
 # fd count (both judged from the second minute on, so the run must be
 # longer than that), and no sequence gap that a stall of the plant or an
 # overflowing input does not explain.
-# Samples in DIR/samples.csv, figures in DIR/soak.json.
+# Samples in DIR/samples.csv, figures in DIR/soak.json; --publish DOC.md
+# writes the table to docs/ under a stamp (date, commit, machine).
 #
-#   scripts/soak.sh [--duration S] [--interval S] [--rate HZ] [--noise-power P] [--out DIR]
+#   scripts/soak.sh [--duration S] [--interval S] [--rate HZ] [--noise-power P] [--out DIR] [--publish DOC.md]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "soak: $*" >&2; exit 2; }
 
-duration=600 interval=10 rate=1000 noise=1e-9 out=out/soak
+duration=600 interval=10 rate=1000 noise=1e-9 out=out/soak publish=
 while [ $# -gt 0 ]; do
     case "$1" in -h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -29,6 +30,7 @@ while [ $# -gt 0 ]; do
         --rate) rate=$2; shift 2;;
         --noise-power) noise=$2; shift 2;;
         --out) out=$2; shift 2;;
+        --publish) publish=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
@@ -91,4 +93,8 @@ wait "$launcher"
 status=$?
 set -e
 trap - INT TERM EXIT
-python3 scripts/lib/soak-table.py "$out" "$status" "$rate"
+python3 scripts/lib/soak-table.py "$out" "$status" "$rate" | tee "$out/table.txt"
+if [ -n "$publish" ]; then
+    { echo "# Soak: $duration s at $rate Hz with the recorder streaming"; echo; echo '```'; cat "$out/table.txt"; echo '```'; } > "$out/report.md"
+    scripts/lib/publish-report.sh "$out" "$publish" "scripts/soak.sh --duration $duration --rate $rate --publish $publish"
+fi
