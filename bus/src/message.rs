@@ -204,6 +204,17 @@ impl PlantEvent {
 mod tests {
     use super::*;
 
+    /// The sizes the docs quote (docs/latency.md, `pdp-stack graph`), from
+    /// the fields: no padding in the `#[repr(C)]` layouts.
+    #[test]
+    fn a_sample_is_1072_bytes_and_a_command_560() {
+        let stamps = 3 * 8;
+        assert_eq!(size_of::<StateSample>(), 8 + 8 + 4 + 4 + 2 * MAX_COORDINATES * 8 + stamps);
+        assert_eq!(size_of::<StateSample>(), 1072);
+        assert_eq!(size_of::<Command>(), 8 + 8 + 4 + 4 + MAX_INPUTS * 8 + stamps);
+        assert_eq!(size_of::<Command>(), 560);
+    }
+
     #[test]
     fn a_command_fits_only_with_the_right_size_and_finite_values() {
         let sample = StateSample::new(3, 3_000_000, &[0.1, 0.2], &[0.0, 0.0]);
