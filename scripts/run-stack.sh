@@ -25,4 +25,4 @@ while [ $# -gt 0 ]; do
     sets+=(--set "${field[$name]}=$v"); shift 2
 done
 [ -n "${PDP_BIN:-}" ] || { source "$root/scripts/lib/env.sh"; (cd "$root" && build_stack); PDP_BIN=$BIN; }
-printf '[run]\n[plant]\n[controller]\n' | exec "$PDP_BIN/pdp-stack" run - "${sets[@]}" --bin "$PDP_BIN"
+exec "$PDP_BIN/pdp-stack" run - "${sets[@]}" --bin "$PDP_BIN" <<< $'[run]\n[plant]\n[controller]' # exec: signals reach it

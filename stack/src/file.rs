@@ -250,21 +250,15 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, Failure> {
     resolve_paths(&mut table, |p| base.join(p));
     for set in sets {
         let before = typed(&table).err().map(|e| e.message().to_owned());
-        let mut trial = table.clone();
-        apply(&mut trial, set, false)?;
-        let blame = |e: &toml::de::Error| !is_missing(e) && Some(e.message()) != before.as_deref();
-        if let Err(e) = typed(&trial)
-            && blame(&e)
+        apply(&mut table, set)?;
+        // A missing field may come from a later --set; anything else new
+        // is this one's fault.
+        if let Err(e) = typed(&table)
+            && !is_missing(&e)
+            && Some(e.message()) != before.as_deref()
         {
-            // `placement.cpus=0`, `run.label=1`: a string field's value.
-            let mut as_text = table.clone();
-            apply(&mut as_text, set, true)?;
-            match typed(&as_text) {
-                Err(t) if blame(&t) => return Err(Failure::input(format!("--set {set}: {}", e.message()))),
-                _ => trial = as_text,
-            }
+            return Err(Failure::input(format!("--set {set}: {}", e.message().trim_end())));
         }
-        table = trial;
     }
     let stack = typed(&table).map_err(|e| match &as_written {
         Some(w) if w.message() == e.message() => located(path, &text, w),
@@ -299,23 +293,55 @@ fn located(path: &Path, text: &str, e: &toml::de::Error) -> Failure {
     }
 }
 
-/// `--set key.path=value`: the value is TOML (`[0.1, 0.2]`, `true`, `3`),
-/// or else (or if `as_text`) a plain string (`lockstep`, `out/run.json`).
-fn apply(table: &mut toml::Table, set: &str, as_text: bool) -> Result<(), Failure> {
+/// The fields whose value is text: `--set` takes `placement.cpus=0` or
+/// `run.label=1` as the string, not as a number.
+const TEXT_FIELDS: [&str; 20] = [
+    "run.mode",
+    "run.domain",
+    "run.label",
+    "run.replay",
+    "plant.file",
+    "plant.safe_state",
+    "plant.after_trip",
+    "controller.file",
+    "controller.velocity",
+    "output.summary",
+    "output.trace",
+    "output.timing_trace",
+    "output.record",
+    "placement.preset",
+    "placement.cpus",
+    "placement.plant",
+    "placement.noise",
+    "placement.controller",
+    "placement.recorder",
+    "placement.wake_path",
+];
+
+/// `--set key.path=value`: a text field takes the value as it is; any other
+/// field takes it as TOML (`[0.1, 0.2]`, `true`, `3`), or else as a string
+/// (which the field's type then refuses). An empty value removes the
+/// field (back to its default).
+fn apply(table: &mut toml::Table, set: &str) -> Result<(), Failure> {
     let bad = |why: &str| Failure::input(format!("--set {set}: {why}"));
     let (key, raw) = set.split_once('=').ok_or_else(|| bad("use KEY=VALUE (KEY a dotted path: run.rate_hz)"))?;
     let parts: Vec<&str> = key.trim().split('.').collect();
     if parts.len() != 2 || parts.iter().any(|p| p.is_empty()) {
         return Err(bad("KEY is TABLE.FIELD (run.rate_hz, plant.initial, placement.cpus)"));
     }
+    let text = TEXT_FIELDS.contains(&key.trim());
     let value = format!("v = {raw}")
         .parse::<toml::Table>()
         .ok()
-        .filter(|_| !as_text)
+        .filter(|_| !text)
         .and_then(|mut t| t.remove("v"))
         .unwrap_or_else(|| toml::Value::String(raw.to_owned()));
     let section = table.entry(parts[0]).or_insert_with(|| toml::Value::Table(toml::Table::new()));
     let section = section.as_table_mut().ok_or_else(|| bad(&format!("{} is not a table", parts[0])))?;
+    if raw.is_empty() {
+        section.remove(parts[1]);
+        return Ok(());
+    }
     section.insert(parts[1].to_owned(), value);
     // A path on the command line is the current directory's.
     let cwd = std::env::current_dir().unwrap_or_default();

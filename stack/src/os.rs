@@ -19,11 +19,14 @@ pub struct Signals {
 }
 
 impl Signals {
-    /// Blocks SIGINT and SIGTERM and opens their descriptor.
+    /// Blocks SIGINT and SIGTERM and opens their descriptor; makes SIGCHLD
+    /// the default again (a parent that ignored it would have the kernel
+    /// reap the children before the launcher reads their status).
     pub fn take() -> io::Result<Self> {
         // SAFETY: the set is initialised by sigemptyset before use; the
-        // calls only read it.
+        // calls only read it; SIG_DFL is a valid disposition for SIGCHLD.
         unsafe {
+            libc::signal(libc::SIGCHLD, libc::SIG_DFL);
             let set = termination_set();
             if libc::pthread_sigmask(libc::SIG_BLOCK, &raw const set, std::ptr::null_mut()) != 0 {
                 return Err(io::Error::last_os_error());
@@ -120,7 +123,7 @@ pub fn supervised(cmd: &mut Command) {
             // The launcher may have died before the prctl: then nobody would
             // signal this process.
             if libc::getppid() != launcher {
-                return Err(io::Error::other("the launcher ended"));
+                return Err(io::Error::from_raw_os_error(libc::ESRCH)); // no allocation here
             }
             Ok(())
         });

@@ -1,6 +1,8 @@
-//! The domains on this machine: every iceoryx2 file prefix under
-//! `/dev/shm` and `/tmp/iceoryx2` that is a domain name, with its processes
-//! (alive or dead) and, for a live process, the launcher it runs under.
+//! The domains on this machine: every prefix of iceoryx2's files (anything
+//! under `/tmp/iceoryx2`, a `.global_mgmt` segment in `/dev/shm`; other
+//! programs' shared memory is never taken for a domain) that is a domain
+//! name, with its processes (alive or dead) and, for a live process, the
+//! launcher it runs under.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -17,12 +19,15 @@ pub struct Found {
     /// Its processes: the node's name, PID, whether alive, and the parent's
     /// PID and program name.
     pub members: Vec<(nodes::Member, Option<(i32, String)>)>,
+    /// Whether a file of it changed in the last second.
+    pub young: bool,
 }
 
 impl Found {
-    /// Whether no process of the domain is alive (its files are leftovers).
+    /// Whether no process of the domain is alive and its files are old
+    /// enough not to be a joining process's: leftovers.
     pub fn is_stale(&self) -> bool {
-        self.members.iter().all(|(m, _)| !m.alive)
+        self.members.iter().all(|(m, _)| !m.alive) && !self.young
     }
 }
 
@@ -36,20 +41,27 @@ pub fn domains() -> Vec<Found> {
         .into_iter()
         .filter_map(|name| {
             let domain = Domain::new(&name).ok()?;
-            let files = cleanup::files_of(&domain).len();
-            let members = nodes::members(&domain).unwrap_or_default();
+            let files = cleanup::files_of(&domain);
+            let age = |f: &std::path::PathBuf| std::fs::metadata(f).and_then(|m| m.modified()).ok()?.elapsed().ok();
+            let young = files.iter().any(|f| age(f).is_none_or(|a| a.as_secs_f64() < 1.0));
+            // A domain whose nodes cannot be listed is not called stale.
+            let members = nodes::members(&domain).ok()?;
             let members = members.into_iter().map(|m| (m.clone(), m.alive.then(|| parent(m.pid)).flatten())).collect();
-            Some(Found { name, files, members })
+            Some(Found { name, files: files.len(), members, young })
         })
         .collect()
 }
 
 fn collect(dir: &Path, names: &mut BTreeSet<String>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let iceoryx2_root = dir.starts_with("/tmp/iceoryx2");
     for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
         if entry.file_type().is_ok_and(|t| t.is_dir()) {
             collect(&entry.path(), names);
-        } else if let Some((prefix, _)) = entry.file_name().to_string_lossy().split_once('_') {
+        } else if let Some((prefix, _)) = name.split_once('_')
+            && (iceoryx2_root || name.ends_with(".global_mgmt"))
+        {
             names.insert(prefix.to_owned());
         }
     }

@@ -36,6 +36,9 @@ const STOP_STAGES: [(&[Role], Duration); 3] = [
     (&[Role::Recorder], Duration::from_secs(10)),
 ];
 
+/// How long the others may take to end after the plant has.
+const DRAIN: Duration = Duration::from_secs(10);
+
 /// How long the clock master may take to join its domain.
 const READY_TIMEOUT: Duration = Duration::from_secs(30);
 
@@ -48,6 +51,8 @@ struct Slot {
     restarts: u32,
     /// When a restart is due (the child has ended and waits for it).
     restart_at: Option<Instant>,
+    /// The status it died with, while its restart is pending.
+    died_with: i32,
 }
 
 /// The state of one run.
@@ -84,7 +89,12 @@ pub fn run(stack: &Stack, bin: &Path, signals: &Signals) -> Result<i32, Failure>
     let slots = stack
         .processes
         .iter()
-        .map(|p| (p.role, Slot { args: p.args.clone(), child: None, done: None, restarts: 0, restart_at: None }))
+        .map(|p| {
+            (
+                p.role,
+                Slot { args: p.args.clone(), child: None, done: None, restarts: 0, restart_at: None, died_with: 0 },
+            )
+        })
         .collect();
     let mut s =
         Supervisor { stack, bin: bin.to_owned(), slots, status: 0, interrupted: false, stop: None, stop_at: None };
@@ -245,10 +255,18 @@ impl Supervisor<'_> {
         for (role, _) in watched.iter().zip(&ready[1..]).filter(|(_, r)| **r) {
             let slot = self.slots.get_mut(role).expect("watched");
             let (child, _) = slot.child.as_mut().expect("watched");
-            if let Ok(Some(status)) = child.try_wait() {
-                slot.child = None;
-                self.on_exit(*role, code_of(status));
-            }
+            // Its pidfd is readable: it has ended. A status that cannot be
+            // read (reaped by someone else) counts as a failure.
+            let code = match child.try_wait() {
+                Ok(Some(status)) => code_of(status),
+                Ok(None) => continue,
+                Err(e) => {
+                    say!("pdp-stack: {}: its exit status is lost ({e}): counted as 1", role.program());
+                    1
+                }
+            };
+            slot.child = None;
+            self.on_exit(*role, code);
         }
         self.on_time()
     }
@@ -292,15 +310,17 @@ impl Supervisor<'_> {
         if self.restart_due(role, code) {
             let slot = self.slots.get_mut(&role).expect("planned");
             slot.restarts += 1;
+            slot.died_with = code;
             // The plant reaches its safe state first.
             slot.restart_at = Some(Instant::now() + self.stack.grace());
             say!("pdp-stack: {} ended with status {code}: restarting it in {:?}", role.name(), self.stack.grace());
             return;
         }
         self.slots.get_mut(&role).expect("planned").done = Some(code);
+        let joined = || nodes::members(&self.stack.domain).is_ok_and(|m| m.iter().any(|m| m.name == nodes::RECORDER));
         if self.interrupted {
             // Stopped by the launcher (a plant still starting says so with 1).
-        } else if role == Role::Recorder && code != 0 && code != 2 {
+        } else if role == Role::Recorder && code != 0 && code != 2 && joined() {
             say!("pdp-stack: the recorder ended with status {code}: the run goes on unrecorded");
         } else if code != 0 && self.status == 0 {
             self.status = code;
@@ -313,11 +333,10 @@ impl Supervisor<'_> {
             }
         }
         if role == Role::Plant {
-            // Nothing to restart into a run that has ended.
-            for slot in self.slots.values_mut().filter(|s| s.restart_at.is_some()) {
-                slot.restart_at = None;
-                slot.done = Some(slot.done.unwrap_or(0));
-            }
+            // Nothing to restart into a run that has ended; the others end
+            // after the last sample (or their silence limit), else are stopped.
+            self.cancel_restarts();
+            self.stop_at.get_or_insert(Instant::now() + DRAIN);
         }
         self.advance_stop();
     }
@@ -330,13 +349,27 @@ impl Supervisor<'_> {
         }
         let due: Vec<Role> =
             self.slots.iter().filter(|(_, s)| s.restart_at.is_some_and(|t| t <= now)).map(|(r, _)| *r).collect();
+        if !due.is_empty() && (self.stop_at.is_some() || self.running(Role::Plant).is_none()) {
+            // A stop is due, or the run has ended: nothing to restart into.
+            self.cancel_restarts();
+        }
         for role in due {
-            self.slots.get_mut(&role).expect("planned").restart_at = None;
-            if self.stop.is_some() || self.running(Role::Plant).is_none() {
-                self.slots.get_mut(&role).expect("planned").done = Some(0);
-                continue;
+            if self.slots[&role].restart_at.is_none() {
+                continue; // cancelled just now
             }
-            let pid = self.spawn(role)?;
+            let pid = match self.spawn(role) {
+                Ok(pid) => pid,
+                Err(e) => {
+                    // The set is running: stop it in order rather than leave it.
+                    say!("pdp-stack: {e}: stopping the set");
+                    self.slots.get_mut(&role).expect("planned").restart_at = None;
+                    self.slots.get_mut(&role).expect("planned").done = Some(1);
+                    self.status = if self.status == 0 { 1 } else { self.status };
+                    self.begin_stop();
+                    continue;
+                }
+            };
+            self.slots.get_mut(&role).expect("planned").restart_at = None;
             let slot = &self.slots[&role];
             say!(
                 "pdp-stack: {}: restarted it with the same arguments as pid {pid} ({} of {})",
@@ -364,12 +397,23 @@ impl Supervisor<'_> {
         Ok(())
     }
 
+    /// A process whose restart was pending when the run ended or stopped
+    /// ends with the status it died with.
+    fn cancel_restarts(&mut self) {
+        for (role, slot) in self.slots.iter_mut().filter(|(_, s)| s.restart_at.is_some()) {
+            slot.restart_at = None;
+            let code = slot.died_with;
+            slot.done = Some(code);
+            if !self.interrupted && self.status == 0 {
+                say!("pdp-stack: {} ended with status {code} and was not restarted: the run ended first", role.name());
+                self.status = code;
+            }
+        }
+    }
+
     fn begin_stop(&mut self) {
         self.stop_at = None;
-        for slot in self.slots.values_mut().filter(|s| s.restart_at.is_some()) {
-            slot.restart_at = None;
-            slot.done = Some(slot.done.unwrap_or(0));
-        }
+        self.cancel_restarts();
         if self.stop.is_none() {
             self.enter_stage(0);
             self.advance_stop();

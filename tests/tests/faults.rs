@@ -243,11 +243,21 @@ fn a_killed_plant_is_noticed_by_every_other_process_within_100_ms() {
 /// offers the waiting tick again, and the noise is a function of the tick).
 #[test]
 fn a_killed_noise_injector_in_lockstep_is_restarted_and_the_run_is_unchanged() {
-    let mut s = Scenario::pendulum_pdp(60.0);
+    // 120,000 ticks: some 3 s at this machine's lockstep rate, so that the
+    // kill, once the ticks flow, lands mid-run.
+    let mut s = Scenario::pendulum_pdp(120.0);
     s.noise_power = 1e-9;
     let launched = launch(&s, "lockstep", &[r#"supervision.restart=["noise"]"#]);
-    std::thread::sleep(Duration::from_millis(1500));
-    let pid = pid_of("noise-proc", &launched.domain).expect("noise-proc running");
+    let since = std::time::Instant::now();
+    let pid = loop {
+        if let Some(pid) = pid_of("noise-proc", &launched.domain) {
+            break pid;
+        }
+        assert!(since.elapsed() < Duration::from_secs(20), "no noise-proc");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    first_measurement(&launched.domain, Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(100));
     sigkill(pid);
     let finished = launched.finish(false);
     let stderr = finished.stderr();

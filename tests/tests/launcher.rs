@@ -242,3 +242,29 @@ fn ps_lists_a_running_domain_with_its_processes_and_launcher() {
     interrupt(launched.pid());
     assert_eq!(launched.finish(false).output.status.code(), Some(130));
 }
+
+#[test]
+fn an_empty_set_gives_a_field_its_default_back() {
+    let f = root().join("stacks/cart-pdp.toml").display().to_string();
+    // cart-pdp.toml starts its window at 5 s: with 2 s runs only without it.
+    let (code, _, err) = pdp(&["check", &f, "--set", "run.duration_s=2"]);
+    assert_eq!(code, Some(2), "{err}");
+    let (code, out, err) = pdp(&["check", &f, "--set", "run.duration_s=2", "--set", "output.window_start_s="]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("for 2 s"), "{out}");
+    // A text field takes a number as text; the order of the sets is free.
+    let (code, _, err) = pdp(&["check", &f, "--set", "placement.cpus=0", "--set", "run.label=7"]);
+    assert_eq!(code, Some(0), "{err}");
+}
+
+#[test]
+fn ps_never_takes_another_programs_shared_memory_for_a_domain() {
+    let foreign = PathBuf::from(format!("/dev/shm/qipcfake{}_sharedmemory", std::process::id()));
+    std::fs::write(&foreign, b"not iceoryx2").expect("a foreign file");
+    std::thread::sleep(Duration::from_millis(1100)); // old enough to be stale
+    let (code, out, _) = pdp(&["ps", "--clean"]);
+    let kept = foreign.exists();
+    let _ = std::fs::remove_file(&foreign);
+    assert_eq!(code, Some(0));
+    assert!(kept && !out.contains("qipcfake"), "{out}");
+}
