@@ -11,7 +11,8 @@ use std::os::unix::process::CommandExt;
 use std::process::Command;
 use std::time::Duration;
 
-/// SIGINT and SIGTERM, blocked for the launcher's own thread and read from
+/// SIGINT, SIGTERM and SIGHUP (a closed terminal), blocked for the
+/// launcher's own thread and read from
 /// a descriptor instead (its children unblock them: [`supervised`]).
 #[derive(Debug)]
 pub struct Signals {
@@ -19,7 +20,7 @@ pub struct Signals {
 }
 
 impl Signals {
-    /// Blocks SIGINT and SIGTERM and opens their descriptor; makes SIGCHLD
+    /// Blocks the three and opens their descriptor; makes SIGCHLD
     /// the default again (a parent that ignored it would have the kernel
     /// reap the children before the launcher reads their status).
     pub fn take() -> io::Result<Self> {
@@ -52,7 +53,7 @@ impl Signals {
     }
 }
 
-/// The set {SIGINT, SIGTERM}.
+/// The set {SIGINT, SIGTERM, SIGHUP}.
 fn termination_set() -> libc::sigset_t {
     // SAFETY: sigemptyset initialises the set before sigaddset reads it.
     unsafe {
@@ -60,6 +61,7 @@ fn termination_set() -> libc::sigset_t {
         libc::sigemptyset(&raw mut set);
         libc::sigaddset(&raw mut set, libc::SIGINT);
         libc::sigaddset(&raw mut set, libc::SIGTERM);
+        libc::sigaddset(&raw mut set, libc::SIGHUP);
         set
     }
 }
@@ -96,15 +98,19 @@ pub fn poll(fds: &[BorrowedFd<'_>], timeout: Option<Duration>) -> io::Result<Vec
     Ok(polled.iter().map(|p| p.revents != 0).collect())
 }
 
-/// Sends `signal` to process `pid` (an ended one is not an error).
-pub fn signal(pid: u32, signal: i32) {
-    // SAFETY: kill takes a pid and a signal number.
-    unsafe { libc::kill(pid as libc::pid_t, signal) };
+/// Sends `signal` to the process of `pidfd` (an ended one is not an
+/// error). Through the pidfd, never a PID: a PID is reused once its
+/// process is reaped, a pidfd never names another process.
+pub fn signal(pidfd: &OwnedFd, signal: i32) {
+    let null = std::ptr::null::<libc::siginfo_t>();
+    // SAFETY: pidfd_send_signal takes a pidfd, a signal number, no siginfo
+    // and no flags.
+    unsafe { libc::syscall(libc::SYS_pidfd_send_signal, pidfd.as_raw_fd(), signal, null, 0) };
 }
 
 /// Makes `cmd`'s process a group of its own (a terminal's Ctrl-C reaches
 /// the launcher only, which stops the set in order) that receives SIGTERM
-/// when the launcher dies, even by SIGKILL, with SIGINT and SIGTERM
+/// when the launcher dies, even by SIGKILL, with those three signals
 /// unblocked (the mask is inherited across `exec`).
 pub fn supervised(cmd: &mut Command) {
     let launcher = std::process::id() as libc::pid_t;

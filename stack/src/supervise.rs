@@ -161,7 +161,11 @@ fn make_domain_clean(stack: &Stack) -> Result<(), Failure> {
 }
 
 fn signal_name(sig: i32) -> &'static str {
-    if sig == libc::SIGINT { "SIGINT" } else { "SIGTERM" }
+    match sig {
+        libc::SIGINT => "SIGINT",
+        libc::SIGHUP => "SIGHUP",
+        _ => "SIGTERM",
+    }
 }
 
 /// The status a shell would report for `status`.
@@ -280,8 +284,8 @@ impl Supervisor<'_> {
         if self.interrupted {
             say!("pdp-stack: interrupted again: killing the set");
             for slot in self.slots.values() {
-                if let Some((child, _)) = &slot.child {
-                    os::signal(child.id(), libc::SIGKILL);
+                if let Some((_, fd)) = &slot.child {
+                    os::signal(fd, libc::SIGKILL);
                 }
             }
             return;
@@ -385,9 +389,9 @@ impl Supervisor<'_> {
                 self.enter_stage(stage + 1);
             } else {
                 for (role, slot) in &self.slots {
-                    if let Some((child, _)) = &slot.child {
+                    if let Some((_, fd)) = &slot.child {
                         say!("pdp-stack: {} did not stop in time: killed it", role.program());
-                        os::signal(child.id(), libc::SIGKILL);
+                        os::signal(fd, libc::SIGKILL);
                     }
                 }
                 self.stop = Some((stage, now + Duration::from_secs(5)));
@@ -423,8 +427,8 @@ impl Supervisor<'_> {
     fn enter_stage(&mut self, stage: usize) {
         let (roles, wait) = STOP_STAGES[stage];
         for role in roles {
-            if let Some(Slot { child: Some((child, _)), .. }) = self.slots.get(role) {
-                os::signal(child.id(), libc::SIGTERM);
+            if let Some(Slot { child: Some((_, fd)), .. }) = self.slots.get(role) {
+                os::signal(fd, libc::SIGTERM);
             }
         }
         self.stop = Some((stage, Instant::now() + wait));

@@ -113,10 +113,29 @@ fn running(program: &str, domain: &str) -> i32 {
 }
 
 fn interrupt(pid: i32) {
+    signal(pid, libc::SIGINT);
+}
+
+fn signal(pid: i32, sig: i32) {
     // SAFETY: kill(2) with a PID and a valid signal number.
     #[allow(unsafe_code)]
-    let done = unsafe { libc::kill(pid, libc::SIGINT) };
+    let done = unsafe { libc::kill(pid, sig) };
     assert_eq!(done, 0);
+}
+
+#[test]
+fn a_hangup_or_a_sigterm_stops_the_set_in_order() {
+    for sig in [libc::SIGHUP, libc::SIGTERM] {
+        let launched = launch(&Scenario::pendulum_pdp(30.0), "wall", &[]);
+        running("noise-proc", &launched.domain);
+        std::thread::sleep(Duration::from_millis(500));
+        signal(launched.pid(), sig);
+        let finished = launched.finish(false);
+        let stderr = finished.stderr();
+        assert_eq!(finished.output.status.code(), Some(130), "signal {sig}: {stderr}");
+        assert!(stderr.contains(": stopping the set (plant, relays, recorder)"), "{stderr}");
+        assert_eq!(finished.summary.as_ref().map(|s| s["completed"].clone()), Some(false.into()), "partial summary");
+    }
 }
 
 #[test]
