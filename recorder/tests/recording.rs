@@ -155,7 +155,7 @@ fn killing_the_recorder_leaves_the_loop_unaffected() {
     assert!(recorder.is_some());
     std::thread::sleep(Duration::from_millis(1000));
     // The recorder's own command line (plant-proc's mentions the recorder too).
-    let pattern = format!("^[^ ]*/recorder .*--domain {}", run.domain);
+    let pattern = format!("^[^ ]*/recorder .*--domain[= ]{}( |$)", run.domain);
     let killed = Command::new("pkill").args(["-KILL", "-f", &pattern]).status().expect("pkill");
     assert!(killed.success(), "the recorder was not running");
     let done = run.finish(false);

@@ -121,6 +121,12 @@ fn check_run(s: &StackFile) -> Result<(), Refusal> {
         return Err(("run.rate_hz", format!("{rate}: must divide 1e9 (a period of whole nanoseconds)")));
     }
     positive("run.duration_s", s.run.duration_s)?;
+    // The plant runs whole ticks: the run ends at round(duration * rate).
+    let ticks = (s.run.duration_s * f64::from(rate)).round();
+    if ticks < 1.0 {
+        return Err(("run.duration_s", format!("{}: shorter than one tick", s.run.duration_s)));
+    }
+    let end = ticks / f64::from(rate);
     match (s.run.mode, &s.run.replay) {
         (Mode::Replay, None) => return Err(("run.replay", "mode replay needs the timing trace to replay".into())),
         (Mode::Replay, Some(p)) if !p.is_file() => {
@@ -145,10 +151,14 @@ fn check_run(s: &StackFile) -> Result<(), Refusal> {
         }
     }
     s.noise.sample_time_s.map_or(Ok(()), |t| positive("noise.sample_time_s", t))?;
+    let sample_time = s.noise.sample_time_s.unwrap_or(1.0 / f64::from(rate));
+    if sample_time < 1e-6 {
+        return Err(("noise.sample_time_s", format!("{sample_time}: noise-proc holds a sample at least 1 us")));
+    }
     if let Some(w) = s.output.window_start_s
-        && !(w >= 0.0 && w < s.run.duration_s)
+        && !(w >= 0.0 && w < end)
     {
-        return Err(("output.window_start_s", format!("{w}: must be in [0, run.duration_s)")));
+        return Err(("output.window_start_s", format!("{w}: must be in [0, {end}) s, the run's ticks")));
     }
     if let Some(record) = &s.output.record {
         recorder_sink(record).map_err(|why| ("output.record", why))?;
@@ -164,10 +174,10 @@ fn recorder_sink(record: &str) -> Result<Vec<String>, String> {
     let file = |s: &str| s.to_owned();
     Ok(match record.split_once(':').unwrap_or((record, "")) {
         ("none", "") => Vec::new(),
-        ("save", f) if !f.is_empty() => vec!["--save".into(), file(f)],
-        ("stream", f) if !f.is_empty() => vec!["--save".into(), file(f), "--no-footer".into()],
+        ("save", f) if !f.is_empty() => vec![format!("--save={}", file(f))],
+        ("stream", f) if !f.is_empty() => vec![format!("--save={}", file(f)), "--no-footer".into()],
         ("connect", "") => vec!["--connect".into()],
-        ("connect", url) => vec!["--connect".into(), url.to_owned()],
+        ("connect", url) => vec![format!("--connect={url}")],
         ("spawn", "") => vec!["--spawn".into()],
         _ => {
             return Err(format!("{record:?}: use save:FILE.rrd, stream:FILE.rrd, connect, connect:URL, spawn or none"));
@@ -175,25 +185,26 @@ fn recorder_sink(record: &str) -> Result<Vec<String>, String> {
     })
 }
 
-/// The processes of a checked stack file, the clock master first.
+/// The processes of a checked stack file, the clock master first. Every
+/// value goes as `--flag=value`, so that none is taken for a flag.
 fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
     let show = |p: &Path| p.display().to_string();
     let rate = s.run.rate_hz.to_string();
-    let mut common = vec!["--domain".to_owned(), domain.name().to_owned()];
+    let mut common = vec![format!("--domain={}", domain.name())];
     if let Some(w) = &s.placement.wake_path {
-        common.extend(["--wake-path".to_owned(), w.clone()]);
+        common.push(format!("--wake-path={w}"));
     }
     let sink = s.output.record.as_deref().map(recorder_sink).transpose().ok().flatten().unwrap_or_default();
     let with = |role: Role, mut args: Vec<String>| {
         args.extend(common.iter().cloned());
         if let Some(cpus) = placement.cpus(role) {
-            args.extend(["--cpu".to_owned(), cpus]);
+            args.push(format!("--cpu={cpus}"));
         }
         Process { role, args }
     };
     let initial = s.plant.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(",");
-    let mut plant = vec!["--plant".into(), show(&s.plant.file), "--rate".into(), rate.clone()];
-    plant.extend(["--duration".into(), s.run.duration_s.to_string(), "--mode".into(), s.run.mode.name().into()]);
+    let mut plant = vec![format!("--plant={}", show(&s.plant.file)), format!("--rate={rate}")];
+    plant.extend([format!("--duration={}", s.run.duration_s), format!("--mode={}", s.run.mode.name())]);
     plant.extend([format!("--initial={initial}"), format!("--watchdog={}", s.plant.watchdog_ticks)]);
     let optional = [
         ("--safe-state", s.plant.safe_state.clone()),
@@ -213,8 +224,9 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
     if !sink.is_empty() {
         plant.push("--wait-for-recorder".into());
     }
-    let mut controller = vec!["--controller".into(), show(&s.controller.file), "--plant".into(), show(&s.plant.file)];
-    controller.extend(["--rate".into(), rate.clone(), "--velocity".into(), s.controller.velocity.clone()]);
+    let mut controller =
+        vec![format!("--controller={}", show(&s.controller.file)), format!("--plant={}", show(&s.plant.file))];
+    controller.extend([format!("--rate={rate}"), format!("--velocity={}", s.controller.velocity)]);
     controller.extend(s.controller.saturation.map(|u| format!("--saturation={u}")));
     controller.extend(s.controller.fault_nan_from.map(|n| format!("--fault-nan-from={n}")));
     let sample_time = s.noise.sample_time_s.unwrap_or(1.0 / f64::from(s.run.rate_hz));
@@ -227,8 +239,9 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
     let mut processes = vec![with(Role::Plant, plant), with(Role::Controller, controller), with(Role::Noise, noise)];
     if !sink.is_empty() {
         let mut recorder = sink;
-        recorder.extend(["--plant".into(), show(&s.plant.file), "--controller".into(), show(&s.controller.file)]);
-        recorder.extend(["--rate".into(), rate, "--recording-id".into(), domain.name().to_owned()]);
+        recorder
+            .extend([format!("--plant={}", show(&s.plant.file)), format!("--controller={}", show(&s.controller.file))]);
+        recorder.extend([format!("--rate={rate}"), format!("--recording-id={}", domain.name())]);
         let from = s.plant.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
         let info = [
             format!("mode {}, {} Hz, {} s from q = ({from})", s.run.mode.name(), s.run.rate_hz, s.run.duration_s),
@@ -237,7 +250,7 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
                 s.noise.position_power, s.noise.velocity_power, s.noise.seed
             ),
         ];
-        recorder.extend(info.into_iter().flat_map(|i| ["--run-info".to_owned(), i]));
+        recorder.extend(info.into_iter().map(|i| format!("--run-info={i}")));
         processes.push(with(Role::Recorder, recorder));
     }
     processes

@@ -74,7 +74,7 @@ pub fn services(stack: &Stack) -> Vec<Service> {
 fn describe(stack: &Stack, role: Role) -> String {
     let s = &stack.file.stack;
     let cpu = |args: &[String]| {
-        args.iter().position(|a| a == "--cpu").map_or("any CPU".to_owned(), |i| format!("CPU {}", args[i + 1]))
+        args.iter().find_map(|a| a.strip_prefix("--cpu=")).map_or("any CPU".to_owned(), |c| format!("CPU {c}"))
     };
     let process = stack.process(role).expect("a planned role");
     let what = match role {

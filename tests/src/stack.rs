@@ -280,15 +280,16 @@ pub fn processes_in(domain: &str) -> Vec<String> {
 }
 
 /// The PID and the NUL-separated command line of each process whose command
-/// line has `--domain <domain>`, but for the launcher.
+/// line has `--domain <domain>` or `--domain=<domain>` (as pdp-stack passes
+/// it), but for the launcher.
 pub fn stack_processes(domain: &str) -> Vec<(i32, String)> {
-    let needle = format!("--domain\0{domain}\0");
+    let needles = [format!("--domain\0{domain}\0"), format!("--domain={domain}\0")];
     let mut found = Vec::new();
     for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
         let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse().ok()) else { continue };
         if let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) {
             let text = String::from_utf8_lossy(&cmdline).into_owned();
-            if text.contains(&needle) && !text.contains("pdp-stack") {
+            if needles.iter().any(|n| text.contains(n.as_str())) && !text.contains("pdp-stack") {
                 found.push((pid, text));
             }
         }

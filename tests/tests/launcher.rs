@@ -88,6 +88,8 @@ fn bad_stack_files_are_refused_with_the_line_and_column() {
         ("plant.file=nowhere.toml", "nowhere.toml: file: cannot read"),
         ("run.rate_hz=625", "controller.file: "),
         ("run.mode=replay", "run.replay: mode replay needs the timing trace"),
+        ("noise.sample_time_s=1e-7", "noise.sample_time_s: 0.0000001: noise-proc holds a sample at least 1 us"),
+        ("run.duration_s=0.0001", "run.duration_s: 0.0001: shorter than one tick"),
     ] {
         let (code, _, err) = pdp(&["check", &f, "--set", set]);
         assert_eq!(code, Some(2), "{set}: {err}");

@@ -50,7 +50,7 @@ fn interrupt(tag: &str, whole_group: bool) {
         if start.elapsed() > Duration::from_secs(20) {
             // Stop whatever still runs in the domain, then fail.
             let _ = launcher.kill();
-            let _ = Command::new("pkill").args(["-KILL", "-f", &format!("--domain {domain}$")]).status();
+            let _ = Command::new("pkill").args(["-KILL", "-f", &format!("--domain[= ]{domain}( |$)")]).status();
             std::thread::sleep(Duration::from_millis(200));
             let _ = bus::cleanup::remove_leftovers(&bus::Domain::new(&domain).expect("domain"));
             let mut text = String::new();
