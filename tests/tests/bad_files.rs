@@ -12,8 +12,16 @@ use stack_tests::stack::{assert_nothing_left, bin_dir, launcher_refusing};
 /// the refusal: status 2, one line starting with the program's name, every
 /// fragment of `wants`, no panic.
 fn refused(program: &str, args: &[String], wants: &[&str]) {
-    let out = Command::new(bin_dir().join(program)).args(args).arg("--domain=t-bad-files").output().expect(program);
+    let out =
+        Command::new(bin_dir().join(program)).args(args).arg(format!("--domain={}", domain())).output().expect(program);
     check_refusal(program, args, &out, wants);
+}
+
+/// This test's domain (the tests of this file run in parallel, and each
+/// checks that its own refusals left nothing).
+fn domain() -> String {
+    let id = format!("{:?}", std::thread::current().id());
+    format!("t-bad-files-{}", id.trim_start_matches("ThreadId(").trim_end_matches(')'))
 }
 
 /// [`refused`] for a program that joins no bus (no `--domain`).
@@ -91,7 +99,7 @@ fn broken_controller_files_are_refused_naming_the_field() {
     );
     let args = ["--plant", &show(&root().join(DIP)), "--controller", "no/such/controller.toml", "--rate=1000"];
     refused("controller-proc", &args.map(String::from), &["no/such/controller.toml", "cannot read"]);
-    assert_nothing_left("t-bad-files"); // refused before joining the bus
+    assert_nothing_left(&domain()); // refused before joining the bus
 }
 
 #[test]
@@ -137,7 +145,7 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
         assert_eq!(out.status.code(), Some(2), "pdp-stack, {plant}: {err}");
         assert!(err.starts_with("pdp-stack: ") && wants.iter().all(|w| err.contains(w)), "pdp-stack: {err}");
     }
-    assert_nothing_left("t-bad-files");
+    assert_nothing_left(&domain());
     let _ = (std::fs::remove_file(broken), std::fs::remove_file(too_big));
 }
 
@@ -215,5 +223,5 @@ fn timing_traces_and_models_of_another_run_or_broken_are_refused() {
         &["different rates (1000 and 500 Hz)"],
     );
     let _ = (std::fs::remove_file(a), std::fs::remove_file(b));
-    assert_nothing_left("t-bad-files");
+    assert_nothing_left(&domain());
 }
