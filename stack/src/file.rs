@@ -260,9 +260,18 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, Failure> {
             return Err(Failure::input(format!("--set {set}: {}", e.message().trim_end())));
         }
     }
-    let stack = typed(&table).map_err(|e| match &as_written {
-        Some(w) if w.message() == e.message() => located(path, &text, w),
-        _ => Failure::input(format!("{}: {}", path.display(), e.message().trim_end())),
+    let merged = toml::to_string(&table).expect("a table serializes");
+    let stack = toml::from_str(&merged).map_err(|e: toml::de::Error| {
+        let (message, table) = (e.message().trim_end(), table_at(&merged, &e));
+        match &as_written {
+            // The same error as in the file as written: there, with its place.
+            Some(w) if w.message().trim_end() == message && table_at(&text, w) == table => located(path, &text, w),
+            _ => Failure::input(format!(
+                "{}: {message}{}",
+                path.display(),
+                table.map_or(String::new(), |t| format!(" in {t}"))
+            )),
+        }
     })?;
     Ok(Loaded { path: path.to_owned(), stack })
 }
@@ -274,6 +283,15 @@ fn is_missing(e: &toml::de::Error) -> bool {
 
 fn typed(table: &toml::Table) -> Result<StackFile, toml::de::Error> {
     toml::from_str(&toml::to_string(table).expect("a table serializes"))
+}
+
+/// The `[table]` an error in `text` lies in (a missing field's error spans
+/// its table, from the header).
+fn table_at(text: &str, e: &toml::de::Error) -> Option<String> {
+    let start = e.span()?.start.min(text.len());
+    let header = text[start..].lines().next().filter(|l| l.starts_with('['));
+    let header = header.or_else(|| text[..start].lines().rev().find(|l| l.starts_with('[')));
+    header.map(|h| h.trim().to_owned())
 }
 
 /// `FILE:LINE:COLUMN: message` for a TOML error in `text`.

@@ -96,6 +96,21 @@ fn bad_stack_files_are_refused_with_the_line_and_column() {
         assert!(err.starts_with("pdp-stack: ") && err.contains(want), "{set}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{set}: {err}");
     }
+    // A missing field is named with its table, whichever --set completes
+    // the other one.
+    let skeleton = dir.join("skeleton.toml");
+    std::fs::write(&skeleton, "[run]\nmode = \"wall\"\nrate_hz = 1000\nduration_s = 1.0\n[plant]\n[controller]\n")
+        .expect("skeleton");
+    let plant = format!("plant.file={}", root().join("plants/dip-cart.toml").display());
+    let controller = format!("controller.file={}", root().join("controllers/dip-cart-lqr.toml").display());
+    for (set, want) in
+        [(&plant, "missing field `file` in [controller]"), (&controller, "missing field `file` in [plant]")]
+    {
+        let (code, _, err) =
+            pdp(&["check", &skeleton.display().to_string(), "--set", "plant.initial=[0,0]", "--set", set]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(want) && err.trim_end().lines().count() == 1, "{set}: {err}");
+    }
     let (code, _, err) = pdp(&["run", "no/such/stack.toml"]);
     assert_eq!(code, Some(2));
     assert!(err.starts_with("pdp-stack: no/such/stack.toml: cannot read the stack file"), "{err}");
