@@ -35,6 +35,14 @@ fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
     }
 }
 
+/// Whether every one of `files` has been left untouched for a second: with
+/// no live process in the domain, they are what a dead run left; younger
+/// ones may belong to a process joining right now.
+pub fn settled(files: &[PathBuf]) -> bool {
+    let age = |f: &PathBuf| std::fs::metadata(f).and_then(|m| m.modified()).ok()?.elapsed().ok();
+    files.iter().all(|f| age(f).is_some_and(|a| a >= std::time::Duration::from_secs(1)))
+}
+
 /// Removes what dead processes of `domain` left behind and then the domain's
 /// management segment (which iceoryx2 keeps by design), then any file of the
 /// domain still there. Refuses while a process of the domain is alive. Returns the files that remain (none on

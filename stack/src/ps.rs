@@ -42,8 +42,7 @@ pub fn domains() -> Vec<Found> {
         .filter_map(|name| {
             let domain = Domain::new(&name).ok()?;
             let files = cleanup::files_of(&domain);
-            let age = |f: &std::path::PathBuf| std::fs::metadata(f).and_then(|m| m.modified()).ok()?.elapsed().ok();
-            let young = files.iter().any(|f| age(f).is_none_or(|a| a.as_secs_f64() < 1.0));
+            let young = !cleanup::settled(&files);
             // A domain whose nodes cannot be listed is not called stale.
             let members = nodes::members(&domain).ok()?;
             let members = members.into_iter().map(|m| (m.clone(), m.alive.then(|| parent(m.pid)).flatten())).collect();

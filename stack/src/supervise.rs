@@ -117,11 +117,6 @@ pub fn run(stack: &Stack, bin: &Path, signals: &Signals) -> Result<i32, Failure>
     Ok(if s.interrupted && status == 0 { 130 } else { status })
 }
 
-/// Files of a domain untouched for this long, with no live process in it,
-/// are what a dead run left; younger ones may belong to a process that is
-/// joining right now (an observer started with the run).
-const SETTLED: Duration = Duration::from_secs(1);
-
 /// Before a run: a domain where a stack's process runs is refused; what a
 /// dead run left (a launcher killed with SIGKILL) is removed, and said so.
 /// Other live members (a test's or a user's observer) are left alone, and
@@ -136,20 +131,16 @@ fn make_domain_clean(stack: &Stack) -> Result<(), Failure> {
     let members = nodes::members(domain).map_err(Failure::failed)?;
     let programs = [nodes::PLANT, nodes::NOISE, nodes::CONTROLLER, nodes::RECORDER];
     let stack_member = |m: &&nodes::Member| m.alive && programs.contains(&m.name.as_str());
-    let alive: Vec<String> = members.iter().filter(stack_member).map(ToString::to_string).collect();
-    if members.iter().any(|m| m.alive) && alive.is_empty() {
-        return Ok(());
-    }
-    if !alive.is_empty() {
+    let in_use: Vec<String> = members.iter().filter(stack_member).map(ToString::to_string).collect();
+    if !in_use.is_empty() {
         return Err(Failure::input(format!(
             "domain {:?} is in use by {}: stop that run, or choose another domain (--set run.domain=NAME)",
             domain.name(),
-            alive.join(", ")
+            in_use.join(", ")
         )));
     }
-    let age = |f: &std::path::PathBuf| std::fs::metadata(f).and_then(|m| m.modified()).ok()?.elapsed().ok();
-    if files.iter().any(|f| age(f).is_none_or(|a| a < SETTLED)) {
-        return Ok(());
+    if members.iter().any(|m| m.alive) || !cleanup::settled(&files) {
+        return Ok(()); // an observer's, or a joining process's
     }
     let found = files.len();
     let left = cleanup::remove_leftovers(domain).map_err(Failure::failed)?;
@@ -179,9 +170,13 @@ impl Supervisor<'_> {
         let mut cmd = Command::new(self.bin.join(role.program()));
         cmd.args(&slot.args).stdin(Stdio::null());
         os::supervised(&mut cmd);
-        let child = cmd.spawn().map_err(|e| Failure::failed(format!("cannot start {}: {e}", role.program())))?;
+        let mut child = cmd.spawn().map_err(|e| Failure::failed(format!("cannot start {}: {e}", role.program())))?;
         let pid = child.id();
-        let fd = os::pidfd(pid).map_err(|e| Failure::failed(format!("pidfd of {}: {e}", role.program())))?;
+        let fd = os::pidfd(pid).map_err(|e| {
+            // Untracked, it would outlive the run: end it now.
+            let _ = (child.kill(), child.wait());
+            Failure::failed(format!("pidfd of {}: {e}", role.program()))
+        })?;
         slot.child = Some((child, fd));
         Ok(pid)
     }
@@ -212,9 +207,20 @@ impl Supervisor<'_> {
         }
         let mut started = vec![format!("plant {}", self.pid(Role::Plant))];
         if self.stop.is_none() && !self.interrupted && self.running(Role::Plant).is_some() {
-            for role in [Role::Controller, Role::Noise, Role::Recorder] {
-                if self.slots.contains_key(&role) {
-                    started.push(format!("{} {}", role.name(), self.spawn(role)?));
+            let others: Vec<Role> = [Role::Controller, Role::Noise, Role::Recorder]
+                .into_iter()
+                .filter(|r| self.slots.contains_key(r))
+                .collect();
+            for role in others {
+                match self.spawn(role) {
+                    Ok(pid) => started.push(format!("{} {pid}", role.name())),
+                    Err(e) => {
+                        // The plant runs: stop it in order rather than leave it.
+                        say!("pdp-stack: {e}: stopping the set");
+                        self.status = 1;
+                        self.begin_stop();
+                        break;
+                    }
                 }
             }
         }
