@@ -101,10 +101,11 @@ fn every_wake_path_carries_every_tick_of_the_raw_chain() {
     for who in ["raw-forward", "raw-answer"] {
         let line = lines.lines().find(|l| l.starts_with(who)).unwrap_or_else(|| panic!("{who}: {lines}"));
         // A hop is timed when its sample is the first of a wake-up; on a
-        // loaded machine some wake-ups find two (980 of 1001 timed, seen
-        // once): most hops, never more than the samples.
+        // loaded machine some wake-ups find two (980 of 1001 timed here, 862
+        // on CI): the test asks for most hops (over half), never more than
+        // the samples. How quiet the machine is belongs to the benchmark.
         let hops: u64 = line.split("us, ").nth(1).and_then(|r| r.split(' ').next()?.parse().ok()).expect(line);
-        assert!((900..=1001).contains(&hops) && line.contains("hops): awake "), "{line}");
+        assert!((501..=1001).contains(&hops) && line.contains("hops): awake "), "{line}");
         assert!(line.contains("; receive ") && line.contains("; send ") && line.contains("; notify "), "{line}");
     }
 }
