@@ -110,8 +110,9 @@ step "Fig. 7: nonlinear pendulum from theta = (0.05, 0.05) rad, 10 s at 1 kHz, n
     --controller controllers/dip-cart-pdp-optimized.toml --controller controllers/dip-cart-lqr.toml \
     --initial 0.05,0.05 --duration 10 --out out/fig7.svg
 
-step "large structures for the stack: LQR on the 50-DOF chain, the fastest-decay PDP (tau = 10 ms) on the 20-storey building (matrices not shown)"
+step "large structures for the stack: LQR on the 50- and 100-DOF chains, the fastest-decay PDP (tau = 10 ms) on the 20-storey building (matrices not shown)"
 "$PDP" lqr --plant plants/chain-50.toml --out controllers/chain-50-lqr.toml | tail -2
+"$PDP" lqr --plant plants/chain-100.toml --out controllers/chain-100-lqr.toml | tail -2
 "$PDP" fully --plant plants/shear-building-20.toml --tau 0.01 --out controllers/shear-building-20-pdp.toml | tail -2
 
 if command -v rsvg-convert >/dev/null 2>&1; then
@@ -136,8 +137,9 @@ for run in pdp:"the paper's PDP design" lqr:"the LQR baseline, velocities from t
     step "the stack (stacks/cart-$name.toml), wall clock at 1 kHz, 10 s, sensor noise: ${run#*:}"
     "$BIN/pdp-stack" run "stacks/cart-$name.toml" --summary "out/stack-$name.json" --record "$(record "out/stack-$name.rrd")"
 done
-step "the stack carries large structures too: the 20-storey building (20 coordinates, 20 inputs), in lockstep"
+step "the stack carries large structures too (samples sized by the plant), in lockstep: the 20-storey building (20 coordinates, 20 inputs), the 100-DOF chain"
 "$BIN/pdp-stack" run stacks/shear-building-20-pdp.toml --set run.mode=lockstep --summary out/stack-building.json
+"$BIN/pdp-stack" run stacks/chain-100-lqr.toml --set run.mode=lockstep --summary out/stack-chain-100.json
 step "run summaries side by side (steady state: the last 5 s)"
 if command -v python3 >/dev/null 2>&1; then
     python3 scripts/lib/compare-summaries.py out/stack-pdp.json out/stack-lqr.json out/stack-lqr-difference.json

@@ -22,8 +22,9 @@ pub struct Hop {
     pub payload: [AtomicU64; PAYLOAD_WORDS],
 }
 
-/// The words a hop carries: a state sample's (the largest message).
-pub const PAYLOAD_WORDS: usize = size_of::<crate::message::StateSample>().div_ceil(8);
+/// The words a hop can carry: a state sample of up to 64 coordinates (the
+/// floor's hops carry the raw chain's messages, of the cart's size).
+pub const PAYLOAD_WORDS: usize = crate::message::state_bytes(64).div_ceil(8);
 
 /// `hops` hops in memory shared with the children of [`fork`].
 pub struct SharedHops {

@@ -1,7 +1,10 @@
 //! Start-up: the plant (the clock master) publishes tick 0 only when the
 //! whole set is connected. Each consumer creates its inlet before its outlet,
 //! so a publisher on a process's output topic means that process is
-//! listening on its input.
+//! listening on its input. The schema (the header types, `f64` values) is
+//! iceoryx2's check when a port opens; the size is checked here: the
+//! controller's command outlet is made for its law's m inputs, which must
+//! be the plant's.
 
 use std::time::{Duration, Instant};
 
@@ -13,6 +16,22 @@ use super::{Bus, BusError, os};
 pub struct Expected {
     /// Subscribers of the measurement besides noise-proc (a recorder).
     pub extra_measurement_subscribers: usize,
+    /// The plant's inputs m: the length of every command.
+    pub inputs: usize,
+}
+
+/// Fails, naming both sizes, if a command publisher was made for another
+/// number of inputs than the plant's.
+fn check_command_length(bus: &Bus, inputs: usize) -> Result<(), BusError> {
+    match bus.publisher_lengths(COMMAND)?.into_iter().find(|&len| len != inputs.max(1)) {
+        Some(len) => Err(BusError::message(
+            "start-up",
+            format!(
+                "controller-proc publishes commands of {len} inputs, but this plant has {inputs}: start every process with the same plant file"
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Waits (polling every 2 ms: start-up only, never in the loop) until
@@ -40,7 +59,7 @@ pub fn await_stack(bus: &Bus, expected: Expected, timeout: Duration) -> Result<(
             });
         }
         if missing.is_empty() {
-            return Ok(());
+            return check_command_length(bus, expected.inputs);
         }
         if os::termination_requested() {
             return Err(BusError::message("start-up", "interrupted while waiting for the other processes"));

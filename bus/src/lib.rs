@@ -2,7 +2,7 @@
 //! publish-subscribe, one service per stream, each paired with an event
 //! service of the same name ("publish, then notify").
 //!
-//! - [`message`]: the message types, `#[repr(C)]`, fixed capacity.
+//! - [`message`]: the message types: `#[repr(C)]` headers and values sized by the plant.
 //! - [`port`]: the topics and their two ends, [`Outlet`] and [`Inlet`].
 //! - [`wake`]: how the processes wake each other ([`WakePath`]), and
 //!   [`futex_event`], the futex wake-up as an iceoryx2 event concept.

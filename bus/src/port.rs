@@ -3,6 +3,12 @@
 //! ("publish, then notify"; nobody busy-polls). The event concept under
 //! them, and how the inlet sleeps, is the domain's [`WakePath`]: each end
 //! holds the iceoryx2 ports of that concept's service type.
+//!
+//! Every topic carries a [`Header`] and a slice of `f64` values (iceoryx2's
+//! slice payloads with a user header): an outlet is created for a length
+//! (the plant's 2n, the controller's m) and grows, once, if a longer
+//! message comes (a power of two at a time), so the samples are sized by
+//! the plant and the loop does not allocate.
 
 use std::cell::Cell;
 use std::fmt::Debug;
@@ -19,7 +25,9 @@ use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::futex_event::FutexService;
-use super::message::{Command, PlantEvent, StateSample};
+use iceoryx2::prelude::AllocationStrategy;
+
+use super::message::{CommandHeader, Header, Message, PlantEvent, StateHeader};
 use super::wake::WakePath;
 use super::{BusError, Domain, nodes, os};
 
@@ -44,11 +52,11 @@ const fn topic<T>(name: &'static str) -> Topic<T> {
 }
 
 /// The plant's true state, every tick.
-pub const MEASUREMENT: Topic<StateSample> = topic("pdp/plant/measurement");
+pub const MEASUREMENT: Topic<StateHeader> = topic("pdp/plant/measurement");
 /// The sensor sample (measurement plus noise).
-pub const SENSOR: Topic<StateSample> = topic("pdp/noise/sensor");
+pub const SENSOR: Topic<StateHeader> = topic("pdp/noise/sensor");
 /// The controller's command.
-pub const COMMAND: Topic<Command> = topic("pdp/controller/command");
+pub const COMMAND: Topic<CommandHeader> = topic("pdp/controller/command");
 /// Plant events (deadline misses, end of run).
 pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events");
 
@@ -56,10 +64,10 @@ pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events");
 pub const MAX_BUFFER: usize = 1024;
 
 /// A topic's data service and its event service.
-type Services<S, T> = (publish_subscribe::PortFactory<S, T, ()>, event::PortFactory<S>);
+type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortFactory<S>);
 /// The ports of an outlet, and of an inlet, of service type `S`.
-type SendingPorts<S, T> = (Publisher<S, T, ()>, Notifier<S>);
-type ReceivingPorts<S, T> = (Subscriber<S, T, ()>, Listener<S>);
+type SendingPorts<S, H> = (Publisher<S, [f64], H>, Notifier<S>);
+type ReceivingPorts<S, H> = (Subscriber<S, [f64], H>, Listener<S>);
 
 /// One process's attachment to a domain: an iceoryx2 node of the service
 /// type of the domain's wake path.
@@ -116,18 +124,19 @@ impl Bus {
         &self.domain
     }
 
-    /// The publishing end of `topic`.
-    pub fn outlet<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<Outlet<T>, BusError> {
+    /// The publishing end of `topic`, for messages of `values` values (a
+    /// longer one grows the outlet's shared memory, once).
+    pub fn outlet<H: Header>(&self, topic: Topic<H>, values: usize) -> Result<Outlet<H>, BusError> {
         let ends = match &self.node {
-            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic)?),
-            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic)?),
+            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic, values)?),
+            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic, values)?),
         };
         Ok(Outlet { ends, topic })
     }
 
     /// The receiving end of `topic`, keeping up to `buffer` unread samples
     /// (the oldest is overwritten when full; [`MAX_BUFFER`] at most).
-    pub fn inlet<T: Debug + ZeroCopySend>(&self, topic: Topic<T>, buffer: usize) -> Result<Inlet<T>, BusError> {
+    pub fn inlet<H: Header>(&self, topic: Topic<H>, buffer: usize) -> Result<Inlet<H>, BusError> {
         let buffer = buffer.clamp(1, MAX_BUFFER);
         let ends = match &self.node {
             AnyNode::Socket(node) => InletEnds::Socket(inlet_ends(&self.domain, node, topic, buffer)?),
@@ -136,12 +145,34 @@ impl Bus {
         Ok(Inlet { ends, topic, wake: self.domain.wake_path(), consumed: Cell::new(false) })
     }
 
-    /// How many publishers and subscribers `topic` has right now.
-    pub fn peers<T: Debug + ZeroCopySend>(&self, topic: Topic<T>) -> Result<(usize, usize), BusError> {
-        fn count<S: Service, T: Debug + ZeroCopySend>(
+    /// The slice length each publisher of `topic` was created for (its
+    /// data segment's current maximum), in no particular order.
+    pub fn publisher_lengths<H: Header>(&self, topic: Topic<H>) -> Result<Vec<usize>, BusError> {
+        fn list<S: Service, H: Header>(
             domain: &Domain,
             node: &Node<S>,
-            topic: Topic<T>,
+            topic: Topic<H>,
+        ) -> Result<Vec<usize>, BusError> {
+            let (data, _) = services(domain, node, topic)?;
+            let mut lengths = Vec::new();
+            data.dynamic_config().list_publishers(|p| {
+                lengths.push(p.max_slice_len);
+                iceoryx2::prelude::CallbackProgression::Continue
+            });
+            Ok(lengths)
+        }
+        match &self.node {
+            AnyNode::Socket(node) => list(&self.domain, node, topic),
+            AnyNode::Futex(node) => list(&self.domain, node, topic),
+        }
+    }
+
+    /// How many publishers and subscribers `topic` has right now.
+    pub fn peers<H: Header>(&self, topic: Topic<H>) -> Result<(usize, usize), BusError> {
+        fn count<S: Service, H: Header>(
+            domain: &Domain,
+            node: &Node<S>,
+            topic: Topic<H>,
         ) -> Result<(usize, usize), BusError> {
             let (data, _) = services(domain, node, topic)?;
             let dynamic = data.dynamic_config();
@@ -157,15 +188,16 @@ impl Bus {
 /// The attribute of each event service that names its concept.
 const CONCEPT: &str = "pdp-wake-concept";
 
-fn services<S: Service, T: Debug + ZeroCopySend>(
+fn services<S: Service, H: Header>(
     domain: &Domain,
     node: &Node<S>,
-    topic: Topic<T>,
-) -> Result<Services<S, T>, BusError> {
+    topic: Topic<H>,
+) -> Result<Services<S, H>, BusError> {
     let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
     let data = node
         .service_builder(&name)
-        .publish_subscribe::<T>()
+        .publish_subscribe::<[f64]>()
+        .user_header::<H>()
         .enable_safe_overflow(true)
         .history_size(0)
         .subscriber_max_buffer_size(MAX_BUFFER)
@@ -205,24 +237,30 @@ fn services<S: Service, T: Debug + ZeroCopySend>(
     Ok((data, events))
 }
 
-fn outlet_ends<S: Service, T: Debug + ZeroCopySend>(
+fn outlet_ends<S: Service, H: Header>(
     domain: &Domain,
     node: &Node<S>,
-    topic: Topic<T>,
-) -> Result<SendingPorts<S, T>, BusError> {
+    topic: Topic<H>,
+    values: usize,
+) -> Result<SendingPorts<S, H>, BusError> {
     let (data, events) = services(domain, node, topic)?;
-    let publisher =
-        data.publisher_builder().max_loaned_samples(2).create().map_err(|e| BusError::new(topic.name, e))?;
+    let publisher = data
+        .publisher_builder()
+        .max_loaned_samples(2)
+        .initial_max_slice_len(values.max(1))
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .map_err(|e| BusError::new(topic.name, e))?;
     let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;
     Ok((publisher, notifier))
 }
 
-fn inlet_ends<S: Service, T: Debug + ZeroCopySend>(
+fn inlet_ends<S: Service, H: Header>(
     domain: &Domain,
     node: &Node<S>,
-    topic: Topic<T>,
+    topic: Topic<H>,
     buffer: usize,
-) -> Result<ReceivingPorts<S, T>, BusError> {
+) -> Result<ReceivingPorts<S, H>, BusError> {
     let (data, events) = services(domain, node, topic)?;
     let subscriber =
         data.subscriber_builder().buffer_size(buffer).create().map_err(|e| BusError::new(topic.name, e))?;
@@ -231,36 +269,59 @@ fn inlet_ends<S: Service, T: Debug + ZeroCopySend>(
 }
 
 /// Publishes on a topic, then notifies its listeners.
-pub struct Outlet<T: Debug + ZeroCopySend + 'static> {
-    ends: OutletEnds<T>,
-    topic: Topic<T>,
+pub struct Outlet<H: Header> {
+    ends: OutletEnds<H>,
+    topic: Topic<H>,
 }
 
-enum OutletEnds<T: Debug + ZeroCopySend + 'static> {
-    Socket(SendingPorts<ipc::Service, T>),
-    Futex(SendingPorts<FutexService, T>),
+enum OutletEnds<H: Header> {
+    Socket(SendingPorts<ipc::Service, H>),
+    Futex(SendingPorts<FutexService, H>),
 }
 
-fn send_on<S: Service, T: Debug + ZeroCopySend>(publisher: &Publisher<S, T, ()>, value: T) -> Result<usize, String> {
-    let sample = publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
-    sample.write_payload(value).send().map_err(|e| format!("{e:?}"))
+/// Loans a sample of the parts' total length, writes the header and the
+/// parts one after the other, and sends it.
+fn send_on<S: Service, H: Header>(
+    publisher: &Publisher<S, [f64], H>,
+    header: &H,
+    parts: &[&[f64]],
+) -> Result<usize, String> {
+    let len = parts.iter().map(|p| p.len()).sum();
+    let mut sample = publisher.loan_slice_uninit(len).map_err(|e| format!("{e:?}"))?;
+    *sample.user_header_mut() = *header;
+    // Value i in order: the part it falls in, then its place there.
+    let (mut part, mut base) = (0, 0);
+    let sample = sample.write_from_fn(|i| {
+        while i - base >= parts[part].len() {
+            base += parts[part].len();
+            part += 1;
+        }
+        parts[part][i - base]
+    });
+    sample.send().map_err(|e| format!("{e:?}"))
 }
 
-impl<T: Debug + ZeroCopySend + 'static> Outlet<T> {
-    /// Writes `value` into shared memory, sends it and wakes the listeners;
-    /// returns how many subscribers received it.
-    pub fn publish(&self, value: T) -> Result<usize, BusError> {
-        let delivered = self.send(value)?;
+impl<H: Header> Outlet<H> {
+    /// Writes `header` and the values (the `parts` one after the other)
+    /// into shared memory, sends them and wakes the listeners; returns how
+    /// many subscribers received it.
+    pub fn publish(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
+        let delivered = self.send(header, parts)?;
         self.notify()?;
         Ok(delivered)
     }
 
+    /// [`Self::publish`] of a message of a buffer of its own.
+    pub fn publish_owned(&self, message: &super::message::Owned<H>) -> Result<usize, BusError> {
+        self.publish(&message.header, &[&message.values])
+    }
+
     /// The first half of [`Self::publish`]: loans a sample in shared memory,
-    /// writes `value` and sends it (nobody is woken yet).
-    pub fn send(&self, value: T) -> Result<usize, BusError> {
+    /// writes the message and sends it (nobody is woken yet).
+    pub fn send(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
         match &self.ends {
-            OutletEnds::Socket((publisher, _)) => send_on(publisher, value),
-            OutletEnds::Futex((publisher, _)) => send_on(publisher, value),
+            OutletEnds::Socket((publisher, _)) => send_on(publisher, header, parts),
+            OutletEnds::Futex((publisher, _)) => send_on(publisher, header, parts),
         }
         .map_err(|e| BusError::message(self.topic.name, e))
     }
@@ -276,32 +337,32 @@ impl<T: Debug + ZeroCopySend + 'static> Outlet<T> {
 }
 
 /// Receives a topic; blocks on its notifications.
-pub struct Inlet<T: Debug + ZeroCopySend + 'static> {
-    ends: InletEnds<T>,
-    topic: Topic<T>,
+pub struct Inlet<H: Header> {
+    ends: InletEnds<H>,
+    topic: Topic<H>,
     wake: WakePath,
     /// The last wait consumed the notification already.
     consumed: Cell<bool>,
 }
 
-enum InletEnds<T: Debug + ZeroCopySend + 'static> {
-    Socket(ReceivingPorts<ipc::Service, T>),
-    Futex(ReceivingPorts<FutexService, T>),
+enum InletEnds<H: Header> {
+    Socket(ReceivingPorts<ipc::Service, H>),
+    Futex(ReceivingPorts<FutexService, H>),
 }
 
-fn receive_all<S: Service, T: Debug + ZeroCopySend + Copy>(
-    subscriber: &Subscriber<S, T, ()>,
-    mut f: impl FnMut(&T),
+fn receive_all<S: Service, H: Header>(
+    subscriber: &Subscriber<S, [f64], H>,
+    mut f: impl FnMut(&Message<'_, H>),
 ) -> Result<usize, String> {
     let mut count = 0;
     while let Some(sample) = subscriber.receive().map_err(|e| format!("{e:?}"))? {
-        f(&sample);
+        f(&Message { header: *sample.user_header(), values: sample.payload() });
         count += 1;
     }
     Ok(count)
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Inlet<T> {
+impl<H: Header> Inlet<H> {
     /// Sleeps until a notification arrives or `timeout` passes (a signal
     /// also ends the wait); returns whether one arrived. Does not receive.
     pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
@@ -336,7 +397,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Inlet<T> {
     /// Consumes pending notifications (unless the wait just did) and calls
     /// `f` on every waiting sample, oldest first; returns how many there
     /// were.
-    pub fn drain(&self, f: impl FnMut(&T)) -> Result<usize, BusError> {
+    pub fn drain(&self, f: impl FnMut(&Message<'_, H>)) -> Result<usize, BusError> {
         let consume = !self.consumed.replace(false);
         let name = self.topic.name;
         match &self.ends {

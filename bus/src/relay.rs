@@ -13,7 +13,7 @@
 
 use std::time::{Duration, Instant};
 
-use super::message::StateSample;
+use super::message::{Header, Owned, StateHeader, StateSample};
 use super::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 
 /// How long the input may be silent before the relay checks that the clock
@@ -49,16 +49,19 @@ pub struct Relayed {
     pub published: u64,
 }
 
-/// Runs `step` on every sample of `input` and publishes what it returns on
-/// `output` (`step` gets the sample; it stamps its own hop time). `clock`
-/// is the node name of the clock master on `bus`.
-pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
+/// Runs `step` on every sample of `input`, which writes its output into the
+/// relay's buffer (kept from tick to tick: it allocates only while it grows
+/// to its size, on the first sample) and says whether to publish it on
+/// `output`; `step` stamps its own hop time. `clock` is the node name of
+/// the clock master on `bus`.
+pub fn relay<H: Header>(
     (bus, clock): (&Bus, &str),
-    input: &Inlet<StateSample>,
-    output: &Outlet<O>,
+    input: &Inlet<StateHeader>,
+    output: &Outlet<H>,
     silence: Silence,
-    mut step: impl FnMut(&StateSample) -> Option<O>,
+    mut step: impl FnMut(&StateSample<'_>, &mut Owned<H>) -> bool,
 ) -> Result<Relayed, BusError> {
+    let mut out = Owned::<H>::default();
     let mut done = Relayed { stop: Stop::Terminated, received: 0, published: 0 };
     let mut last = Instant::now();
     let mut last_seq = 0;
@@ -74,8 +77,8 @@ pub fn relay<O: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
             done.received += 1;
             last_seq = sample.seq;
             end |= sample.is_end_of_run();
-            if let Some(out) = step(sample) {
-                match output.publish(out) {
+            if step(sample, &mut out) {
+                match output.publish_owned(&out) {
                     Ok(_) => done.published += 1,
                     Err(e) => failure = Some(e),
                 }

@@ -4,7 +4,7 @@
 //! each sensor sample. `main` only does the bus; the in-process reference
 //! loop calls [`Controller::step`] directly.
 
-use bus::message::{Command, MAX_INPUTS, StateSample};
+use bus::message::{OwnedCommand, StateSample};
 use wire::law::{ControlLaw, LawError};
 
 /// Where a plain LQR law's velocities come from.
@@ -42,17 +42,18 @@ impl Controller {
         Self { law, last_seq: None, gaps: 0, lost: 0 }
     }
 
-    /// The command answering `sample`, or `None` for a sample of another
-    /// size, one that is not newer than the last one, or one that ends the
-    /// run. Lost ticks (a jump in `seq`) are ticks without a sample for the
-    /// law ([`ControlLaw::lost`]), and counted.
-    pub fn step(&mut self, sample: &StateSample) -> Option<Command> {
-        if sample.dof as usize != self.law.dof() {
-            return None; // not this plant's sample
+    /// Writes the command answering `sample` into `command` (its buffer
+    /// sized to the law's inputs, once) and returns true; false for a
+    /// sample of another size, one that is not newer than the last one, or
+    /// one that ends the run. Lost ticks (a jump in `seq`) are ticks without
+    /// a sample for the law ([`ControlLaw::lost`]), and counted.
+    pub fn step(&mut self, sample: &StateSample<'_>, command: &mut OwnedCommand) -> bool {
+        if !sample.is_of(self.law.dof()) {
+            return false; // not this plant's sample
         }
         if let Some(seq) = self.last_seq {
             if sample.seq <= seq {
-                return None;
+                return false;
             }
             let skipped = sample.seq - seq - 1;
             if skipped > 0 {
@@ -62,13 +63,22 @@ impl Controller {
             }
         }
         if sample.is_end_of_run() {
-            return None;
+            return false;
         }
         self.last_seq = Some(sample.seq);
-        let mut u = [0.0; MAX_INPUTS];
-        let m = self.law.inputs();
-        self.law.command(sample.positions(), sample.velocities(), &mut u[..m]);
-        Some(Command::answering(sample, &u[..m]))
+        command.values.resize(self.law.inputs(), 0.0);
+        command.answer(sample, |u| self.law.command(sample.positions(), sample.velocities(), u));
+        true
+    }
+
+    /// The coordinates n of the samples it answers.
+    pub fn dof(&self) -> usize {
+        self.law.dof()
+    }
+
+    /// The inputs m of its commands.
+    pub fn inputs(&self) -> usize {
+        self.law.inputs()
     }
 
     /// How many jumps in `seq` it has seen.
@@ -85,6 +95,7 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bus::message::OwnedState;
     use wire::ControllerFile;
     use wire::law::DelayRounding;
 
@@ -98,30 +109,37 @@ mod tests {
         Controller::new(velocity.apply(lqr()).expect("plain LQR").saturating(saturation))
     }
 
+    /// One step on `sample`: the command, if answered.
+    fn step(c: &mut Controller, sample: &OwnedState) -> Option<OwnedCommand> {
+        let mut command = OwnedCommand::default();
+        c.step(&sample.view(), &mut command).then_some(command)
+    }
+
     /// u = -q': with `Difference` the velocity is the backward difference
     /// over the ticks that actually passed.
     #[test]
     fn difference_velocity_spans_lost_ticks() {
         let mut c = controller(Velocity::Difference, None);
-        let s = |seq: u64, q: f64| StateSample::new(seq, seq * 10_000_000, &[q], &[99.0]);
-        assert_eq!(c.step(&s(0, 1.0)).expect("cmd").input(), &[-0.0]);
-        assert_eq!(c.step(&s(1, 1.5)).expect("cmd").input(), &[-50.0]);
-        assert_eq!(c.step(&s(3, 2.5)).expect("cmd").input(), &[-50.0]);
+        let s = |seq: u64, q: f64| OwnedState::new(seq, seq * 10_000_000, &[q], &[99.0]);
+        assert_eq!(step(&mut c, &s(0, 1.0)).expect("cmd").values, [-0.0]);
+        assert_eq!(step(&mut c, &s(1, 1.5)).expect("cmd").values, [-50.0]);
+        assert_eq!(step(&mut c, &s(3, 2.5)).expect("cmd").values, [-50.0]);
         assert_eq!((c.gaps(), c.lost()), (1, 1));
-        assert!(c.step(&s(3, 9.0)).is_none(), "a repeated tick is not answered");
-        assert!(
-            c.step(&StateSample::new(4, 4_000_000, &[1.0, 2.0], &[0.0, 0.0])).is_none(),
-            "a sample of another size"
-        );
+        assert!(step(&mut c, &s(3, 9.0)).is_none(), "a repeated tick is not answered");
+        let two = OwnedState::new(4, 4_000_000, &[1.0, 2.0], &[0.0, 0.0]);
+        assert!(step(&mut c, &two).is_none(), "a sample of another size");
+        let mut short = s(5, 1.0);
+        short.values.pop();
+        assert!(step(&mut c, &short).is_none(), "a sample shorter than its header says");
     }
 
     #[test]
     fn sensor_velocity_and_saturation() {
         let mut c = controller(Velocity::Sensor, Some(2.0));
-        let cmd = c.step(&StateSample::new(0, 0, &[1.0], &[5.0])).expect("cmd");
-        assert_eq!((cmd.seq, cmd.input()), (0, &[-2.0][..]));
-        let mut end = StateSample::new(1, 1, &[1.0], &[0.0]);
+        let cmd = step(&mut c, &OwnedState::new(0, 0, &[1.0], &[5.0])).expect("cmd");
+        assert_eq!((cmd.seq, cmd.inputs, &cmd.values[..]), (0, 1, &[-2.0][..]));
+        let mut end = OwnedState::new(1, 1, &[1.0], &[0.0]);
         end.flags = bus::message::FLAG_END_OF_RUN;
-        assert!(c.step(&end).is_none(), "the end-of-run sample is not answered");
+        assert!(step(&mut c, &end).is_none(), "the end-of-run sample is not answered");
     }
 }

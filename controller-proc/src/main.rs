@@ -6,7 +6,6 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use bus::args::BusArgs;
-use bus::message::{MAX_INPUTS, check_capacity};
 use bus::port::{COMMAND, SENSOR};
 use bus::relay::{closing_line, relay};
 use bus::{Bus, nodes, os};
@@ -68,11 +67,21 @@ fn run(args: &Args) -> Result<(), Failure> {
     let bus = Bus::join(&domain, nodes::CONTROLLER).map_err(Failure::failed)?;
     // Input before output: a command publisher tells the plant we listen.
     let input = bus.inlet(SENSOR, INPUT_BUFFER).map_err(Failure::failed)?;
-    let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
+    let output = bus.outlet(COMMAND, controller.inputs()).map_err(Failure::failed)?;
     let mut controller = controller;
-    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |sample| {
+    let mut foreign = false;
+    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |sample, command| {
+        if !sample.is_of(controller.dof()) && !std::mem::replace(&mut foreign, true) {
+            wire::say!(
+                "controller-proc: tick {}: a sample of {} coordinates ({} values) for a controller of {}: not answered (is plant-proc running another plant file? further ones are dropped silently)",
+                sample.seq,
+                sample.dof,
+                sample.values.len(),
+                controller.dof()
+            );
+        }
         let lost = controller.lost();
-        let command = controller.step(sample);
+        let answered = controller.step(sample, command);
         if controller.lost() > lost {
             let age_ms = os::monotonic_ns().saturating_sub(sample.stamps.plant_publish_ns) as f64 / 1e6;
             wire::say!(
@@ -82,12 +91,14 @@ fn run(args: &Args) -> Result<(), Failure> {
                 sample.seq
             );
         }
-        let mut command = command?;
+        if !answered {
+            return false;
+        }
         if args.fault_nan_from.is_some_and(|n| sample.seq >= n) {
-            command.u = [f64::NAN; MAX_INPUTS];
+            command.values.fill(f64::NAN);
         }
         command.stamps.command_publish_ns = os::monotonic_ns();
-        Some(command)
+        true
     })
     .map_err(Failure::failed)?;
     wire::say!("{}; {} sequence gaps", closing_line("controller-proc", &relayed, start.elapsed()), controller.gaps());
@@ -98,7 +109,6 @@ fn run(args: &Args) -> Result<(), Failure> {
 fn build(args: &Args) -> Result<Controller, Failure> {
     let file = ControllerFile::load(&args.controller)?;
     let plant = PlantFile::load(&args.plant)?;
-    check_capacity(&args.plant, plant.dof(), plant.inputs()).map_err(Failure::Input)?;
     file.check_fits(&args.controller, plant.dof(), plant.inputs())?;
     if args.rate == 0 {
         return Err(Failure::input("--rate 0: must be a positive number of ticks per second"));

@@ -145,8 +145,9 @@ fn the_sweeps_zero_crossing_is_the_critical_delay() {
 
 /// The demo's commands that write controller files (scripts/demo.sh), with
 /// the file each writes.
-const WRITERS: [(&str, &str); 13] = [
+const WRITERS: [(&str, &str); 14] = [
     ("lqr --plant plants/chain-50.toml", "chain-50-lqr.toml"),
+    ("lqr --plant plants/chain-100.toml", "chain-100-lqr.toml"),
     ("fully --plant plants/shear-building-20.toml --tau 0.01", "shear-building-20-pdp.toml"),
     (
         "fully --plant plants/manipulator.toml --tau 0.1 --modal-kp=-200,-240 --modal-kdp=80,100",

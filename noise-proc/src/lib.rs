@@ -9,7 +9,7 @@
 //! lockstep run gives the same noise whatever the timing, and any sample can
 //! be recomputed on its own.
 
-use bus::message::StateSample;
+use bus::message::{OwnedState, StateSample};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -82,23 +82,24 @@ impl NoiseInjector {
         Self { position: make(position_power), velocity: make(velocity_power) }
     }
 
-    /// The measurement with noise added, each coordinate on its own
-    /// channels ([`position_channel`], [`velocity_channel`]).
-    pub fn apply(&self, measurement: &StateSample) -> StateSample {
-        let mut sensor = *measurement;
+    /// The measurement with noise added into `sensor` (its buffer reused),
+    /// each coordinate on its own channels ([`position_channel`],
+    /// [`velocity_channel`]).
+    pub fn apply(&self, measurement: &StateSample<'_>, sensor: &mut OwnedState) {
+        sensor.copy_from(measurement);
         let n = measurement.positions().len();
         let t = measurement.sim_time_ns;
+        let (q, qd) = sensor.values.split_at_mut(n);
         if let Some(noise) = &self.position {
-            for i in 0..n {
-                sensor.q[i] += noise.at(position_channel(i), t);
+            for (i, v) in q.iter_mut().enumerate() {
+                *v += noise.at(position_channel(i), t);
             }
         }
         if let Some(noise) = &self.velocity {
-            for i in 0..n {
-                sensor.qd[i] += noise.at(velocity_channel(i), t);
+            for (i, v) in qd.iter_mut().take(n).enumerate() {
+                *v += noise.at(velocity_channel(i), t);
             }
         }
-        sensor
     }
 }
 
@@ -125,7 +126,7 @@ mod tests {
 
     #[test]
     fn every_coordinate_has_channels_of_its_own_and_the_first_eight_keep_theirs() {
-        let n = bus::message::MAX_COORDINATES;
+        let n = 4096;
         let mut all: Vec<u64> = (0..n).map(position_channel).chain((0..n).map(velocity_channel)).collect();
         assert_eq!((position_channel(7), velocity_channel(0), velocity_channel(7)), (7, 8, 15));
         all.sort_unstable();
@@ -210,10 +211,13 @@ mod tests {
 
     #[test]
     fn zero_power_passes_the_sample_through() {
-        let m = StateSample::new(5, 5_000_000, &[0.1, -0.0], &[1.0, 2.0]);
-        assert_eq!(NoiseInjector::new(0.0, 0.0, 1_000_000, 1).apply(&m), m);
-        let noisy = NoiseInjector::new(1e-6, 0.0, 1_000_000, 1).apply(&m);
-        assert_ne!(noisy.q, m.q);
-        assert_eq!(noisy.qd, m.qd);
+        let m = OwnedState::new(5, 5_000_000, &[0.1, -0.0], &[1.0, 2.0]);
+        let mut sensor = OwnedState::default();
+        NoiseInjector::new(0.0, 0.0, 1_000_000, 1).apply(&m.view(), &mut sensor);
+        assert_eq!(sensor, m);
+        NoiseInjector::new(1e-6, 0.0, 1_000_000, 1).apply(&m.view(), &mut sensor);
+        let (noisy, m) = (sensor.view(), m.view());
+        assert!(noisy.positions().iter().zip(m.positions()).all(|(a, b)| a != b));
+        assert_eq!((noisy.velocities(), noisy.header), (m.velocities(), m.header));
     }
 }

@@ -60,11 +60,13 @@ fn run(args: &Args) -> Result<(), Failure> {
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::NOISE).map_err(Failure::failed)?;
     let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
-    let output = bus.outlet(SENSOR).map_err(Failure::failed)?;
-    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |measurement| {
-        let mut sensor = noise.apply(measurement);
+    // Sized by the first sample (noise-proc reads no plant file): the
+    // outlet grows to the plant's size once, at tick 0.
+    let output = bus.outlet(SENSOR, 0).map_err(Failure::failed)?;
+    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |measurement, sensor| {
+        noise.apply(measurement, sensor);
         sensor.stamps.noise_publish_ns = os::monotonic_ns();
-        Some(sensor)
+        true
     })
     .map_err(Failure::failed)?;
     wire::say!("{}", closing_line("noise-proc", &relayed, start.elapsed()));

@@ -24,9 +24,9 @@
 
 use std::collections::VecDeque;
 
-use bus::message::{Command, MAX_INPUTS};
+use bus::message::Command;
 
-use crate::sim::Switch;
+use crate::sim::Switches;
 use crate::stats::RunStats;
 use crate::timing::{Arrival, TickState, TimingTrace};
 use crate::validate::{Verdict, validate};
@@ -80,13 +80,37 @@ pub enum Notice {
 /// preallocated, so the loops do not allocate.
 const QUEUE: usize = 256;
 
+/// The inputs of admitted commands, each with its arrival instant, in the
+/// order they came: m values each, in buffers allocated once.
+#[derive(Debug, Clone)]
+struct Pending {
+    at_ns: VecDeque<u64>,
+    inputs: VecDeque<f64>,
+}
+
+impl Pending {
+    fn new(m: usize) -> Self {
+        Self { at_ns: VecDeque::with_capacity(QUEUE), inputs: VecDeque::with_capacity(QUEUE * m) }
+    }
+
+    /// Queues `u` from `at_ns`, each value clamped to `limit` if given
+    /// (dropped when the queue is full).
+    fn push(&mut self, at_ns: u64, u: &[f64], limit: Option<f64>) {
+        if self.at_ns.len() < QUEUE {
+            self.at_ns.push_back(at_ns);
+            self.inputs.extend(u.iter().map(|v| limit.map_or(*v, |l| v.clamp(-l, l))));
+        }
+    }
+}
+
 /// The policy's state.
 #[derive(Debug, Clone)]
 pub struct TickPolicy {
     config: PolicyConfig,
     watchdog: Watchdog,
-    pending: VecDeque<(u64, Command)>,
-    switches: Vec<Switch>,
+    pending: Pending,
+    switches: Switches,
+    zeros: Vec<f64>,
     on_time: bool,
     trace: Option<TimingTrace>,
 }
@@ -96,9 +120,10 @@ impl TickPolicy {
     pub fn new(config: PolicyConfig, trace: Option<TimingTrace>) -> Self {
         Self {
             watchdog: Watchdog::new(config.watchdog, config.after_trip),
+            pending: Pending::new(config.inputs),
+            switches: Switches::with_capacity(config.inputs, QUEUE),
+            zeros: vec![0.0; config.inputs],
             config,
-            pending: VecDeque::with_capacity(QUEUE),
-            switches: Vec::with_capacity(QUEUE),
             on_time: false,
             trace,
         }
@@ -121,7 +146,7 @@ impl TickPolicy {
         &mut self,
         stats: &mut RunStats,
         k: u64,
-        command: &Command,
+        command: &Command<'_>,
         at_ns: u64,
         latency_ns: u64,
         notify: &mut dyn FnMut(Notice),
@@ -129,14 +154,15 @@ impl TickPolicy {
         if let Some(trace) = &mut self.trace {
             trace.arrived(Arrival { tick: k, seq: command.seq, at_ns });
         }
-        let c = match validate(command, self.config.inputs, self.config.input_limit) {
-            Verdict::Apply(c) => c,
-            Verdict::Clamped(c) => {
+        let c = command;
+        let limit = match validate(command, self.config.inputs, self.config.input_limit) {
+            Verdict::Apply => None,
+            Verdict::Clamped => {
                 let (count, starts_run) = stats.clamped(c.seq);
                 if starts_run {
                     notify(Notice::Clamped { seq: c.seq, count });
                 }
-                c
+                self.config.input_limit
             }
             Verdict::Reject => {
                 let count = stats.rejected();
@@ -147,23 +173,24 @@ impl TickPolicy {
         let period = self.config.period_ns;
         stats.command(c.seq, latency_ns, at_ns >= (c.seq + 1) * period);
         self.on_time |= c.seq == k && at_ns < (k + 1) * period;
-        if self.pending.len() < QUEUE {
-            self.pending.push_back((at_ns, c));
-        }
+        self.pending.push(at_ns, c.input(), limit);
     }
 
     /// Closes tick k (the plant woke `late_ns` after its end): the switches
     /// the plant applies over it, each from its arrival, or the safe state.
-    pub fn close(&mut self, stats: &mut RunStats, k: u64, late_ns: u64, notify: &mut dyn FnMut(Notice)) -> &[Switch] {
+    pub fn close(&mut self, stats: &mut RunStats, k: u64, late_ns: u64, notify: &mut dyn FnMut(Notice)) -> &Switches {
         let period = self.config.period_ns;
         let (start, end) = (k * period, (k + 1) * period);
+        let m = self.config.inputs;
         self.switches.clear();
-        while let Some(&(at, c)) = self.pending.front() {
+        while let Some(&at) = self.pending.at_ns.front() {
             if at >= end {
                 break;
             }
-            self.pending.pop_front();
-            self.switches.push(Switch::new(at.saturating_sub(start), c.input()));
+            self.pending.at_ns.pop_front();
+            // Contiguous in place (a rotation when the ring wraps; no allocation).
+            self.switches.push(at.saturating_sub(start), &self.pending.inputs.make_contiguous()[..m]);
+            self.pending.inputs.drain(..m);
         }
         let on_time = std::mem::take(&mut self.on_time);
         if !on_time {
@@ -182,7 +209,7 @@ impl TickPolicy {
             stats.safe_tick();
             self.switches.clear();
             if self.config.safe == SafeState::Zero {
-                self.switches.push(Switch::new(0, &[0.0; MAX_INPUTS][..self.config.inputs]));
+                self.switches.push(0, &self.zeros);
             }
             TickState::Safe
         } else if on_time {

@@ -4,7 +4,7 @@
 //! [`Run::measurement`], [`Run::admit`] the commands that arrive, and
 //! [`Run::close`] the tick.
 
-use bus::message::{Command, MAX_COORDINATES, StateSample};
+use bus::message::{Command, OwnedState, StateHeader};
 use serde::{Deserialize, Serialize};
 
 use crate::policy::{Notice, PolicyConfig, TickPolicy};
@@ -22,6 +22,8 @@ pub struct Run {
     trace: Option<Trace>,
     names: Vec<String>,
     window_s: [f64; 2],
+    /// The state at the start of the tick being closed (reused).
+    start: OwnedState,
 }
 
 /// What a run keeps besides its summary.
@@ -69,6 +71,7 @@ impl Run {
             stats: RunStats::new(n, m, (window_s[0] * 1e9).round() as u64),
             trace: keep.trace_ticks.map(|t| Trace::with_capacity(n, m, t)),
             policy: TickPolicy::new(policy, keep.timing.map(|(h, t)| TimingTrace::with_capacity(h, t))),
+            start: OwnedState { header: sim.header(), values: vec![0.0; 2 * n] },
             sim,
             names,
             window_s,
@@ -85,15 +88,24 @@ impl Run {
         &mut self.stats
     }
 
-    /// The measurement of the current tick.
-    pub fn measurement(&self) -> StateSample {
-        self.sim.measurement()
+    /// The measurement of the current tick: its header and its two parts
+    /// (positions, velocities), as the plant publishes them.
+    pub fn measurement(&self) -> (StateHeader, [&[f64]; 2]) {
+        (self.sim.header(), [self.sim.q(), self.sim.qd()])
+    }
+
+    /// The measurement of the current tick into `out` (reusing its buffer).
+    pub fn measure(&self, out: &mut OwnedState) {
+        out.header = self.sim.header();
+        out.values.clear();
+        out.values.extend_from_slice(self.sim.q());
+        out.values.extend_from_slice(self.sim.qd());
     }
 
     /// Takes in `command`, arrived `at_ns` after the start of tick 0 and
     /// `latency_ns` after its measurement was published, while the current
     /// tick is being closed ([`TickPolicy::admit`]).
-    pub fn admit(&mut self, command: &Command, at_ns: u64, latency_ns: u64, notify: &mut dyn FnMut(Notice)) {
+    pub fn admit(&mut self, command: &Command<'_>, at_ns: u64, latency_ns: u64, notify: &mut dyn FnMut(Notice)) {
         let k = self.sim.tick();
         self.policy.admit(&mut self.stats, k, command, at_ns, latency_ns, notify);
     }
@@ -102,17 +114,17 @@ impl Run {
     /// integrates it under what the policy applies and records it (the state
     /// at its start, the input held at its end).
     pub fn close(&mut self, late_ns: u64, notify: &mut dyn FnMut(Notice)) {
-        let n = self.sim.plant().dof();
-        let (mut q, mut qd) = ([0.0; MAX_COORDINATES], [0.0; MAX_COORDINATES]);
-        q[..n].copy_from_slice(self.sim.q());
-        qd[..n].copy_from_slice(self.sim.qd());
+        let mut start = std::mem::take(&mut self.start);
+        self.measure(&mut start);
         let (k, t) = (self.sim.tick(), self.sim.sim_time_ns(self.sim.tick()));
         let switches = self.policy.close(&mut self.stats, k, late_ns, notify);
         self.sim.advance(switches);
-        self.stats.tick(t, &q[..n], self.sim.input());
+        let view = start.view();
+        self.stats.tick(t, view.positions(), self.sim.input());
         if let Some(trace) = &mut self.trace {
-            trace.push(k, &q[..n], &qd[..n], self.sim.input());
+            trace.push(k, view.positions(), view.velocities(), self.sim.input());
         }
+        self.start = start;
     }
 
     /// The deterministic figures so far.

@@ -2,24 +2,60 @@
 //! (the same model code the designer linearizes), with `u` held piecewise
 //! constant between the instants commands arrived.
 
-use bus::message::{MAX_INPUTS, StateSample};
+use bus::message::StateHeader;
 use models::{Plant, Rk4};
 
-/// A command taking effect `offset_ns` after the start of a tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Switch {
-    /// When, ns after the tick's start (0 up to one period).
-    pub offset_ns: u64,
-    /// The new input (the first m entries).
-    pub u: [f64; MAX_INPUTS],
+/// The inputs that take effect over one tick, each from an offset (ns
+/// after the tick's start, 0 up to one period), in time order: m values
+/// each, in one buffer that is reused, so a tick allocates nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Switches {
+    m: usize,
+    offsets: Vec<u64>,
+    inputs: Vec<f64>,
 }
 
-impl Switch {
-    /// Input `u` from `offset_ns` on.
-    pub fn new(offset_ns: u64, u: &[f64]) -> Self {
-        let mut s = Self { offset_ns, u: [0.0; MAX_INPUTS] };
-        s.u[..u.len()].copy_from_slice(u);
+impl Switches {
+    /// Room for `capacity` switches of `m` inputs.
+    pub fn with_capacity(m: usize, capacity: usize) -> Self {
+        Self { m, offsets: Vec::with_capacity(capacity), inputs: Vec::with_capacity(capacity * m) }
+    }
+
+    /// `list` as switches of `m` inputs (a test's).
+    pub fn of(m: usize, list: &[(u64, &[f64])]) -> Self {
+        let mut s = Self::with_capacity(m, list.len());
+        for (offset, u) in list {
+            s.push(*offset, u);
+        }
         s
+    }
+
+    /// None.
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.inputs.clear();
+    }
+
+    /// Input `u` (m values) from `offset_ns` on.
+    pub fn push(&mut self, offset_ns: u64, u: &[f64]) {
+        debug_assert_eq!(u.len(), self.m);
+        self.offsets.push(offset_ns);
+        self.inputs.extend_from_slice(u);
+    }
+
+    /// Each switch: its offset and its input.
+    pub fn iter(&self) -> impl Iterator<Item = (u64, &[f64])> {
+        self.offsets.iter().copied().zip(self.inputs.chunks_exact(self.m.max(1)))
+    }
+
+    /// How many.
+    pub fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.offsets.is_empty()
     }
 }
 
@@ -30,7 +66,7 @@ pub struct PlantSim {
     rk4: Rk4,
     q: Vec<f64>,
     qd: Vec<f64>,
-    u: [f64; MAX_INPUTS],
+    u: Vec<f64>,
     tick: u64,
     rate_hz: u32,
     substeps: u32,
@@ -40,13 +76,13 @@ impl PlantSim {
     /// `plant` at rest at positions `q0`, input zero, ticking at `rate_hz`
     /// with `substeps` RK4 steps per tick.
     pub fn new(plant: Plant, q0: &[f64], rate_hz: u32, substeps: u32) -> Self {
-        let n = plant.dof();
+        let (n, m) = (plant.dof(), plant.inputs());
         Self {
             rk4: Rk4::new(n),
             plant,
             q: q0.to_vec(),
             qd: vec![0.0; n],
-            u: [0.0; MAX_INPUTS],
+            u: vec![0.0; m],
             tick: 0,
             rate_hz,
             substeps: substeps.max(1),
@@ -75,7 +111,7 @@ impl PlantSim {
 
     /// The input held at the end of the last tick.
     pub fn input(&self) -> &[f64] {
-        &self.u[..self.plant.inputs()]
+        &self.u
     }
 
     /// One period, ns.
@@ -88,23 +124,24 @@ impl PlantSim {
         (u128::from(k) * 1_000_000_000 / u128::from(self.rate_hz)) as u64
     }
 
-    /// The measurement of tick k: the true state (hop stamps left to the caller).
-    pub fn measurement(&self) -> StateSample {
-        StateSample::new(self.tick, self.sim_time_ns(self.tick), &self.q, &self.qd)
+    /// The header of tick k's measurement (hop stamps left to the caller);
+    /// its values are [`Self::q`] and [`Self::qd`].
+    pub fn header(&self) -> StateHeader {
+        StateHeader::new(self.tick, self.sim_time_ns(self.tick), self.q.len())
     }
 
     /// Integrates tick k to k + 1: the held input until the first switch,
     /// then each switch's input until the next (switches in time order; an
     /// offset of a whole period or more takes effect at the next tick).
     /// Allocates nothing.
-    pub fn advance(&mut self, switches: &[Switch]) {
+    pub fn advance(&mut self, switches: &Switches) {
         let period = self.period_ns();
         let mut from = 0;
-        for s in switches {
-            let edge = s.offset_ns.min(period);
+        for (offset_ns, u) in switches.iter() {
+            let edge = offset_ns.min(period);
             self.integrate(from, edge);
             from = from.max(edge);
-            self.u = s.u;
+            self.u.copy_from_slice(u);
         }
         self.integrate(from, period);
         self.tick += 1;
@@ -139,7 +176,7 @@ mod tests {
     #[test]
     fn held_input_gives_the_closed_form() {
         let mut sim = PlantSim::new(double_integrator(), &[0.0], 1000, 1);
-        sim.advance(&[Switch::new(0, &[2.0])]);
+        sim.advance(&Switches::of(1, &[(0, &[2.0])]));
         // q = t^2 at t = 1 ms (RK4 is exact on a quadratic).
         assert!((sim.q()[0] - 1e-6).abs() < 1e-18 && (sim.qd()[0] - 2e-3).abs() < 1e-15);
         assert_eq!((sim.tick(), sim.input()), (1, &[2.0][..]));
@@ -150,7 +187,7 @@ mod tests {
     #[test]
     fn a_command_acts_from_the_instant_it_arrived() {
         let mut sim = PlantSim::new(double_integrator(), &[0.0], 1000, 4);
-        sim.advance(&[Switch::new(250_000, &[4.0])]);
+        sim.advance(&Switches::of(1, &[(250_000, &[4.0])]));
         let t = 0.75e-3;
         assert!((sim.q()[0] - 2.0 * t * t).abs() < 1e-18, "{}", sim.q()[0]);
         assert!((sim.qd()[0] - 4.0 * t).abs() < 1e-15);
@@ -159,7 +196,7 @@ mod tests {
     #[test]
     fn several_switches_and_a_switch_at_the_end() {
         let mut sim = PlantSim::new(double_integrator(), &[0.0], 1000, 1);
-        sim.advance(&[Switch::new(0, &[1.0]), Switch::new(500_000, &[-1.0]), Switch::new(1_000_000, &[7.0])]);
+        sim.advance(&Switches::of(1, &[(0, &[1.0]), (500_000, &[-1.0]), (1_000_000, &[7.0])]));
         // +1 for 0.5 ms then -1 for 0.5 ms: q' = 0, q = (0.5 ms)^2.
         assert!(sim.qd()[0].abs() < 1e-15 && (sim.q()[0] - 0.25e-6).abs() < 1e-18);
         assert_eq!(sim.input(), &[7.0]);

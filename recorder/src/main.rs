@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use bus::args::BusArgs;
-use bus::message::{Command, PlantEvent, StateSample, check_capacity};
+use bus::message::{Command, Message, PlantEvent, StateSample};
 use bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
 use clap::Parser;
 use recorder::mechanism::Mechanism;
@@ -84,7 +84,6 @@ fn main() -> ExitCode {
 fn run(args: &Args) -> Result<(), Failure> {
     let start = Instant::now();
     let plant = PlantFile::load(&args.plant)?;
-    check_capacity(&args.plant, plant.dof(), plant.inputs()).map_err(Failure::Input)?;
     let controller = args.controller.as_ref().map(|p| ControllerFile::load(p).map(|c| (p, c))).transpose()?;
     if let Some((path, c)) = &controller {
         c.check_fits(path, plant.dof(), plant.inputs())?;
@@ -133,20 +132,20 @@ fn run(args: &Args) -> Result<(), Failure> {
             }
         };
         events
-            .drain(|e: &PlantEvent| match r.event(e) {
+            .drain(|e: &Message<'_, PlantEvent>| match r.event(&e.header) {
                 Ok(ends) => end |= ends,
                 Err(e) => keep(Err(e)),
             })
             .map_err(Failure::failed)?;
         // Sensor before measurement: see `Recorder::sensor`.
         got += sensors
-            .drain(|s: &StateSample| {
+            .drain(|s: &StateSample<'_>| {
                 sensor_end |= s.is_end_of_run();
                 keep(r.sensor(s));
             })
             .map_err(Failure::failed)?;
-        got += measurements.drain(|s: &StateSample| keep(r.measurement(s))).map_err(Failure::failed)?;
-        got += commands.drain(|c: &Command| keep(r.command(c))).map_err(Failure::failed)?;
+        got += measurements.drain(|s: &StateSample<'_>| keep(r.measurement(s))).map_err(Failure::failed)?;
+        got += commands.drain(|c: &Command<'_>| keep(r.command(c))).map_err(Failure::failed)?;
         keep(r.send());
         if let Some(e) = failure {
             wire::say!("recorder: rerun: {e} (logging continues)");

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use bus::message::{Command, EventKind, MAX_COORDINATES, PlantEvent, StateSample};
+use bus::message::{Command, EventKind, PlantEvent, StateSample};
 use rerun::{
     Boxes2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult, Scalars, TextLog, TextLogLevel, TimeColumn,
 };
@@ -46,9 +46,16 @@ pub struct Recorder {
     noise: Columns,
     command: Columns,
     latency: Columns,
-    truth: Vec<(u64, [f64; MAX_COORDINATES])>,
-    /// Sensor samples of this drain, whose noise is computed at [`Recorder::send`].
-    sensed: Vec<(u64, u64, [f64; MAX_COORDINATES])>,
+    /// The ticks of the true positions kept, by `seq % TRUTH_RING`, and
+    /// the positions (`dof` each).
+    truth_seq: Vec<u64>,
+    truth_q: Vec<f64>,
+    /// Sensor samples of this drain (tick, time; positions `dof` each),
+    /// whose noise is computed at [`Recorder::send`].
+    sensed: Vec<(u64, u64)>,
+    sensed_q: Vec<f64>,
+    /// One tick's noise.
+    noise_row: Vec<f64>,
     counts: Counts,
 }
 
@@ -69,8 +76,11 @@ impl Recorder {
             noise: Columns::new(dof),
             command: Columns::new(inputs),
             latency: Columns::new(scene::LATENCY_SERIES.len()),
-            truth: vec![(u64::MAX, [0.0; MAX_COORDINATES]); TRUTH_RING],
+            truth_seq: vec![u64::MAX; TRUTH_RING],
+            truth_q: vec![0.0; TRUTH_RING * dof],
             sensed: Vec::new(),
+            sensed_q: Vec::new(),
+            noise_row: vec![0.0; dof],
             counts: Counts::default(),
         }
     }
@@ -86,13 +96,15 @@ impl Recorder {
     }
 
     /// A plant measurement.
-    pub fn measurement(&mut self, s: &StateSample) -> RecordingStreamResult<()> {
-        if s.dof as usize != self.dof || !self.counts.measurement.saw(s.seq) {
+    pub fn measurement(&mut self, s: &StateSample<'_>) -> RecordingStreamResult<()> {
+        if !s.is_of(self.dof) || !self.counts.measurement.saw(s.seq) {
             return Ok(());
         }
         self.position.push(s.seq, s.sim_time_ns, s.positions());
         self.velocity.push(s.seq, s.sim_time_ns, s.velocities());
-        self.truth[(s.seq % TRUTH_RING as u64) as usize] = (s.seq, s.q);
+        let slot = (s.seq % TRUTH_RING as u64) as usize;
+        self.truth_seq[slot] = s.seq;
+        self.truth_q[slot * self.dof..(slot + 1) * self.dof].copy_from_slice(s.positions());
         if s.seq == 0 {
             self.note(s.seq, s.sim_time_ns, TextLogLevel::INFO, "run start: the plant published tick 0".to_owned())?;
         }
@@ -106,33 +118,36 @@ impl Recorder {
     /// [`Recorder::send`]: drain the sensor before the measurement, so the
     /// measurement of every sensor sample drained has arrived by then (it
     /// is published first).
-    pub fn sensor(&mut self, s: &StateSample) -> RecordingStreamResult<()> {
-        if s.dof as usize != self.dof || !self.counts.sensor.saw(s.seq) {
+    pub fn sensor(&mut self, s: &StateSample<'_>) -> RecordingStreamResult<()> {
+        if !s.is_of(self.dof) || !self.counts.sensor.saw(s.seq) {
             return Ok(());
         }
         self.sensor_position.push(s.seq, s.sim_time_ns, s.positions());
         self.sensor_velocity.push(s.seq, s.sim_time_ns, s.velocities());
-        self.sensed.push((s.seq, s.sim_time_ns, s.q));
+        self.sensed.push((s.seq, s.sim_time_ns));
+        self.sensed_q.extend_from_slice(s.positions());
         Ok(())
     }
 
     /// The injected noise of the sensor samples of this drain.
     fn noise_of_sensed(&mut self) {
-        for (seq, t, sensed) in self.sensed.drain(..) {
-            let (truth_seq, q) = self.truth[(seq % TRUTH_RING as u64) as usize];
-            if truth_seq == seq {
-                let mut noise = [0.0; MAX_COORDINATES];
-                for i in 0..self.dof {
-                    noise[i] = sensed[i] - q[i];
+        let n = self.dof;
+        for (j, (seq, t)) in self.sensed.drain(..).enumerate() {
+            let slot = (seq % TRUTH_RING as u64) as usize;
+            if self.truth_seq[slot] == seq {
+                let (sensed, truth) = (&self.sensed_q[j * n..(j + 1) * n], &self.truth_q[slot * n..(slot + 1) * n]);
+                for (v, (a, b)) in self.noise_row.iter_mut().zip(sensed.iter().zip(truth)) {
+                    *v = a - b;
                 }
-                self.noise.push(seq, t, &noise[..self.dof]);
+                self.noise.push(seq, t, &self.noise_row);
             }
         }
+        self.sensed_q.clear();
     }
 
     /// A command, with its hop latencies.
-    pub fn command(&mut self, c: &Command) -> RecordingStreamResult<()> {
-        if c.inputs as usize != self.inputs || !self.counts.command.saw(c.seq) {
+    pub fn command(&mut self, c: &Command<'_>) -> RecordingStreamResult<()> {
+        if c.inputs as usize != self.inputs || c.values.len() != self.inputs || !self.counts.command.saw(c.seq) {
             return Ok(());
         }
         self.command.push(c.seq, c.sim_time_ns, c.input());
@@ -204,7 +219,7 @@ impl Recorder {
         self.rec.set_time("sim_time", Duration::from_nanos(sim_time_ns));
     }
 
-    fn draw(&self, m: Mechanism, s: &StateSample) -> RecordingStreamResult<()> {
+    fn draw(&self, m: Mechanism, s: &StateSample<'_>) -> RecordingStreamResult<()> {
         let q = s.positions();
         let d = m.draw(q[0], q.get(1).copied().unwrap_or(0.0));
         self.at(s.seq, s.sim_time_ns);

@@ -6,7 +6,6 @@
 use std::path::Path;
 
 use bus::Domain;
-use bus::message::check_capacity;
 use clap::ValueEnum;
 use wire::cli::Failure;
 use wire::law::{ControlLaw, DelayRounding};
@@ -72,7 +71,6 @@ pub fn check(file: Loaded) -> Result<Stack, Failure> {
     check_run(s).map_err(|(field, why)| at(field, why))?;
     let plant_path = &s.plant.file;
     let plant = PlantFile::load(plant_path)?;
-    check_capacity(plant_path, plant.dof(), plant.inputs()).map_err(Failure::Input)?;
     if s.plant.initial.len() != plant.dof() {
         let why =
             format!("{} values for the {} coordinates of {}", s.plant.initial.len(), plant.dof(), plant_path.display());

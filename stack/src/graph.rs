@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use bus::message::{Command, PlantEvent, StateSample};
+use bus::message::{PlantEvent, command_bytes, state_bytes};
 use bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
 
 use crate::check::Stack;
@@ -14,7 +14,7 @@ use crate::placement::Role;
 pub struct Service {
     /// The iceoryx2 service name.
     pub name: &'static str,
-    /// The payload type and its size in bytes.
+    /// The payload type and its size in bytes (for this stack's plant).
     pub payload: (&'static str, usize),
     /// How often a sample is published.
     pub rate: String,
@@ -33,7 +33,7 @@ pub fn services(stack: &Stack) -> Vec<Service> {
         }
         to
     };
-    let state = ("StateSample", size_of::<StateSample>());
+    let state = ("StateSample", state_bytes(stack.coordinates.len()));
     let mut list = vec![
         Service {
             name: MEASUREMENT.name,
@@ -51,7 +51,7 @@ pub fn services(stack: &Stack) -> Vec<Service> {
         },
         Service {
             name: COMMAND.name,
-            payload: ("Command", size_of::<Command>()),
+            payload: ("Command", command_bytes(stack.inputs)),
             rate,
             from: Role::Controller,
             to: rec(vec![Role::Plant]),

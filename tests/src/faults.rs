@@ -69,7 +69,7 @@ impl EventWatch {
         let start = Instant::now();
         while start.elapsed() < timeout {
             self.inlet.wait(Duration::from_millis(20)).expect("wait for events");
-            self.inlet.drain(|e| self.seen.push(*e)).expect("drain events");
+            self.inlet.drain(|e| self.seen.push(e.header)).expect("drain events");
             if let Some(e) = self.seen.iter().find(|e| e.kind() == Some(kind) && wanted(e)) {
                 return Some(*e);
             }

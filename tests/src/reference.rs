@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use bus::message::{Command, MAX_INPUTS};
+use bus::message::{OwnedCommand, OwnedState};
 use controller_proc::{Controller, Velocity};
 use models::Plant;
 use noise_proc::NoiseInjector;
@@ -103,19 +103,23 @@ pub fn run_scheduled(s: &Scenario, schedule: &Schedule) -> (String, Outcome, Tim
         timing: Some((TraceHeader { rate_hz: s.rate, mode: mode.into() }, ticks as usize)),
     };
     let mut run = Run::new(sim, names, [end / 2.0, end], policy, keep);
-    let mut inbox: Vec<Option<Command>> = vec![None; ticks as usize];
+    let mut inbox: Vec<Option<OwnedCommand>> = vec![None; ticks as usize];
+    let (mut measurement, mut sensor) = (OwnedState::default(), OwnedState::default());
     for k in 0..ticks {
-        if schedule.delivered(k)
-            && let Some(mut command) = controller.step(&noise.apply(&run.measurement()))
-        {
-            if s.fault_nan_from.is_some_and(|n| k >= n) {
-                command.u = [f64::NAN; MAX_INPUTS];
+        if schedule.delivered(k) {
+            run.measure(&mut measurement);
+            noise.apply(&measurement.view(), &mut sensor);
+            let mut command = OwnedCommand::default();
+            if controller.step(&sensor.view(), &mut command) {
+                if s.fault_nan_from.is_some_and(|n| k >= n) {
+                    command.values.fill(f64::NAN);
+                }
+                inbox[k as usize] = Some(command);
             }
-            inbox[k as usize] = Some(command);
         }
         for a in schedule.arrivals(k) {
             let command = inbox[a.seq as usize].take().expect("the schedule takes in only answered ticks");
-            run.admit(&command, a.at_ns, a.at_ns - a.seq * period_ns, &mut |_| {});
+            run.admit(&command.view(), a.at_ns, a.at_ns - a.seq * period_ns, &mut |_| {});
         }
         run.close(schedule.late_ns(k), &mut |_| {});
     }

@@ -105,34 +105,13 @@ fn broken_controller_files_are_refused_naming_the_field() {
 #[test]
 fn plant_files_are_checked_by_every_program_that_reads_one() {
     let broken = file("broken-plant.toml", "name = \"x\"\n[linear]\nmass = [[1.0]]\nstiffness = [[1.0]]\n");
-    // one coordinate more than a sample holds: fine for the designer, too
-    // many for the bus
-    const N: usize = bus::message::MAX_COORDINATES + 1;
-    let eye = |v: f64| {
-        format!(
-            "[{}]",
-            (0..N)
-                .map(|i| format!(
-                    "[{}]",
-                    (0..N).map(|j| if i == j { v } else { 0.0 }).map(|x| x.to_string()).collect::<Vec<_>>().join(", ")
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
-    let too_big = file(
-        "too-big.toml",
-        &format!("name = \"too-big\"\n[linear]\nmass = {}\nstiffness = {}\ninput = {}\n", eye(1.0), eye(1.0), eye(1.0)),
-    );
     let controller = show(&root().join("controllers/dip-cart-lqr.toml"));
     for (plant, wants) in [
         (show(&broken), vec!["broken-plant.toml", "input"]),
-        (show(&too_big), vec!["too-big.toml", "65 coordinates and 65 inputs", "at most 64"]),
         ("no/such/plant.toml".to_owned(), vec!["no/such/plant.toml", "cannot read"]),
     ] {
         let stack = ["--rate=1000", "--duration=1", "--mode=lockstep"].map(String::from);
-        let initial =
-            format!("--initial={}", if plant.ends_with("too-big.toml") { ["0"; N].join(",") } else { "0".into() });
+        let initial = "--initial=0".to_owned();
         let plant_args: Vec<String> =
             ["--plant".to_owned(), plant.clone()].into_iter().chain(stack).chain([initial]).collect();
         refused("plant-proc", &plant_args, &wants);
@@ -146,7 +125,7 @@ fn plant_files_are_checked_by_every_program_that_reads_one() {
         assert!(err.starts_with("pdp-stack: ") && wants.iter().all(|w| err.contains(w)), "pdp-stack: {err}");
     }
     assert_nothing_left(&domain());
-    let _ = (std::fs::remove_file(broken), std::fs::remove_file(too_big));
+    let _ = std::fs::remove_file(broken);
 }
 
 /// Timing traces and timing models: a trace of another run (another rate,
@@ -224,4 +203,58 @@ fn timing_traces_and_models_of_another_run_or_broken_are_refused() {
     );
     let _ = (std::fs::remove_file(a), std::fs::remove_file(b));
     assert_nothing_left(&domain());
+}
+
+/// Processes started with different plant files meet in one domain. The
+/// plant's handshake refuses a controller whose commands have another size
+/// (the cart has 1 input, the manipulator's controller sends 2); a
+/// controller of another number of coordinates (the 50-DOF chain's, 1
+/// input like the cart) drops the cart's samples and says so once, and the
+/// plant's watchdog makes it safe.
+#[test]
+fn processes_of_different_plants_in_one_domain_are_told_apart() {
+    use std::process::Stdio;
+    let d = domain();
+    let spawn = |program: &str, args: Vec<String>| {
+        Command::new(bin_dir().join(program))
+            .args(args)
+            .arg(format!("--domain={d}"))
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect(program)
+    };
+    let path = |p: &str| show(&root().join(p));
+    let plant = |mode: &str| {
+        let args = ["--rate=1000", "--duration=0.5", "--initial=0.01,0", &format!("--mode={mode}")];
+        spawn("plant-proc", ["--plant".to_owned(), path(DIP)].into_iter().chain(args.map(String::from)).collect())
+    };
+    let others = |plant_file: &str, controller_file: &str| {
+        let controller = ["--plant", &path(plant_file), "--controller", &path(controller_file), "--rate=1000"];
+        [spawn("noise-proc", vec![]), spawn("controller-proc", controller.map(String::from).to_vec())]
+    };
+    let stderr = |out: std::process::Output| String::from_utf8_lossy(&out.stderr).into_owned();
+
+    let mismatched = plant("lockstep");
+    let relays = others("plants/manipulator.toml", "controllers/manipulator-lqr.toml");
+    let out = mismatched.wait_with_output().expect("plant-proc");
+    let err = stderr(out.clone());
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("controller-proc publishes commands of 2 inputs, but this plant has 1"), "{err}");
+    for mut relay in relays {
+        let _ = relay.kill(); // they would wait for a first sample that never comes
+        let _ = relay.wait();
+    }
+
+    let other_size = plant("wall");
+    let [noise, controller] = others("plants/chain-50.toml", "controllers/chain-50-lqr.toml");
+    let out = other_size.wait_with_output().expect("plant-proc");
+    let err = stderr(out.clone());
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("watchdog: no on-time command for 20 ticks"), "{err}");
+    let controller_err = stderr(controller.wait_with_output().expect("controller-proc"));
+    let said = "controller-proc: tick 0: a sample of 2 coordinates (4 values) for a controller of 50: not answered";
+    assert_eq!(controller_err.matches(said).count(), 1, "{controller_err}");
+    noise.wait_with_output().expect("noise-proc");
+    let _ = Command::new(bin_dir().join("pdp-domain")).args(["clean", "--domain", &d]).output();
+    assert_nothing_left(&d);
 }

@@ -1,7 +1,7 @@
 //! Lockstep runs through the real processes (issue 4): Figs. 3 and 7 with no
-//! noise, and the large structures (the 50-DOF chain, the 20-storey
-//! building), reproduced bit for bit by the in-process reference loop, and
-//! the same summary twice.
+//! noise, and the large structures (the 50- and 100-DOF chains, the
+//! 20-storey building), reproduced bit for bit by the in-process reference
+//! loop, and the same summary twice.
 
 use stack_tests::reference::{self, Scenario};
 use stack_tests::stack::{launch, launch_alongside, run_stack};
@@ -66,6 +66,16 @@ fn the_50_dof_chain_matches_the_reference_loop() {
     let mut initial = vec![0.0; 50];
     initial[49] = 0.1;
     check(&scenario("plants/chain-50.toml", "controllers/chain-50-lqr.toml", 5.0, &initial), 0.1);
+}
+
+/// The 100-DOF chain under LQR (`stacks/chain-100-lqr.toml`): 100
+/// coordinates a sample, more than the bus's old fixed capacity of 64: the
+/// samples are sized by the plant.
+#[test]
+fn the_100_dof_chain_matches_the_reference_loop() {
+    let mut initial = vec![0.0; 100];
+    initial[99] = 0.1;
+    check(&scenario("plants/chain-100.toml", "controllers/chain-100-lqr.toml", 3.0, &initial), 0.1);
 }
 
 /// The 20-storey building, fully actuated, under the fastest-decay PDP

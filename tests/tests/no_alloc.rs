@@ -10,7 +10,7 @@ use nalgebra::DMatrix;
 use stack_tests::counting::{Counting, allocations_in};
 use stack_tests::reference::root;
 
-use bus::message::StateSample;
+use bus::message::{OwnedCommand, OwnedState, StateHeader};
 use bus::port::MEASUREMENT;
 use bus::{Bus, Domain, WakePath};
 use controller_proc::{Controller, Velocity};
@@ -61,16 +61,23 @@ fn the_models_and_rk4_do_not_allocate() {
 /// figures the wall loop records.
 #[test]
 fn the_per_tick_steps_do_not_allocate() {
-    for (controller, velocity) in [("dip-cart-pdp-paper", Velocity::Sensor), ("dip-cart-lqr", Velocity::Difference)] {
+    for (name, controller, velocity) in [
+        ("dip-cart", "dip-cart-pdp-paper", Velocity::Sensor),
+        ("dip-cart", "dip-cart-lqr", Velocity::Difference),
+        ("shear-building-20", "shear-building-20-pdp", Velocity::Sensor),
+        ("chain-100", "chain-100-lqr", Velocity::Sensor),
+    ] {
         let file = ControllerFile::load(&root().join(format!("controllers/{controller}.toml"))).expect("controller");
         let law = ControlLaw::new(&file, 1000.0, DelayRounding::Refuse).expect("law");
         let mut ctl = Controller::new(velocity.apply(law).expect("LQR").saturating(Some(100.0)));
         let noise = NoiseInjector::new(1e-9, 1e-9, 1_000_000, 7);
-        let sim = PlantSim::new(plant("dip-cart"), &[0.05, 0.05], 1000, 2);
+        let plant = plant(name);
+        let (n, m) = (plant.dof(), plant.inputs());
+        let sim = PlantSim::new(plant, &vec![0.05; n], 1000, 2);
         // The tick policy with its watchdog and clamp, and the timing trace.
         let policy = PolicyConfig {
             period_ns: 1_000_000,
-            inputs: 1,
+            inputs: m,
             watchdog: 20,
             safe: SafeState::Zero,
             after_trip: AfterTrip::Resume,
@@ -78,16 +85,19 @@ fn the_per_tick_steps_do_not_allocate() {
         };
         let timing = Some((TraceHeader { rate_hz: 1000, mode: "wall".into() }, 1200));
         let keep = Keep { trace_ticks: None, timing };
-        let mut run = Run::new(sim, vec!["theta1".into(), "theta2".into()], [0.5, 1.0], policy, keep);
+        let mut run = Run::new(sim, (0..n).map(|i| format!("q{i}")).collect(), [0.5, 1.0], policy, keep);
+        let (mut measurement, mut sensor, mut command) =
+            (OwnedState::default(), OwnedState::default(), OwnedCommand::default());
         let mut tick = |run: &mut Run| {
-            let sensor = noise.apply(&run.measurement());
-            let command = ctl.step(&sensor).expect("a command");
+            run.measure(&mut measurement);
+            noise.apply(&measurement.view(), &mut sensor);
+            assert!(ctl.step(&sensor.view(), &mut command), "a command");
             let k = command.seq;
             run.stats_mut().woke(20_000);
             // Commands arriving mid-tick and late, as in wall mode; every
             // fifth tick a miss.
             let at = k * 1_000_000 + if k.is_multiple_of(5) { 1_200_000 } else { 400_000 };
-            run.admit(&command, at, 50_000, &mut |_| {});
+            run.admit(&command.view(), at, 50_000, &mut |_| {});
             run.close(20_000, &mut |_| {});
         };
         for _ in 0..200 {
@@ -103,44 +113,55 @@ fn the_per_tick_steps_do_not_allocate() {
 }
 
 /// Publish, notify, wait and drain on a real iceoryx2 topic, in a domain of
-/// this test's own, on every wake path. Waiting and draining allocate
-/// nothing. Publishing makes exactly one allocation per sample, inside
-/// iceoryx2 0.10: every loan wraps the chunk's shared state in a new `Arc`
+/// this test's own, on every wake path, with samples of the cart's size and
+/// of a 200-DOF chain (through an outlet made for none, as noise-proc's is:
+/// it grows on the first sample). Waiting and draining allocate nothing.
+/// Publishing makes exactly one allocation per sample, inside iceoryx2
+/// 0.10: every loan wraps the chunk's shared state in a new `Arc`
 /// (`port/details/chunk_mut_shared_state.rs`, `ChunkMutSharedState::new`),
 /// and `send_copy` loans too. The test pins that count, so a change either
 /// way is seen.
 #[test]
 fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
     for wake in [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait] {
-        let name = format!("t{}-noalloc-{}", std::process::id(), wake.name());
-        let domain = Domain::new(&name).expect("domain").with_wake_path(wake);
-        let (seen, publish, receive) = {
-            let bus = Bus::join(&domain, "noalloc").expect("bus");
-            let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
-            let outlet = bus.outlet(MEASUREMENT).expect("outlet");
-            let mut seen = 0u64;
-            let (mut publish, mut receive) = (0, 0);
-            for k in 0..1100u64 {
-                let sample = StateSample::new(k, k * 1_000_000, &[0.1, 0.2], &[0.0, 0.0]);
-                let p = allocations_in(|| {
-                    outlet.publish(sample).expect("publish");
-                });
-                let r = allocations_in(|| {
-                    assert!(inlet.wait(std::time::Duration::from_millis(100)).expect("wait"), "woken");
-                    inlet.drain(|s| seen += s.seq).expect("drain");
-                });
-                if k >= 100 {
-                    publish += p;
-                    receive += r; // after start-up
+        for (made_for, dof) in [(4, 2), (0, 200)] {
+            let name = format!("t{}-noalloc-{}-{dof}", std::process::id(), wake.name());
+            let domain = Domain::new(&name).expect("domain").with_wake_path(wake);
+            let (seen, publish, receive) = {
+                let bus = Bus::join(&domain, "noalloc").expect("bus");
+                let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
+                let outlet = bus.outlet(MEASUREMENT, made_for).expect("outlet");
+                let (q, qd) = (vec![0.1; dof], vec![0.0; dof]);
+                let mut seen = 0u64;
+                let (mut publish, mut receive) = (0, 0);
+                for k in 0..1100u64 {
+                    let header = StateHeader::new(k, k * 1_000_000, dof);
+                    let p = allocations_in(|| {
+                        outlet.publish(&header, &[&q, &qd]).expect("publish");
+                    });
+                    let r = allocations_in(|| {
+                        assert!(inlet.wait(std::time::Duration::from_millis(100)).expect("wait"), "woken");
+                        inlet
+                            .drain(|s| {
+                                assert!(s.is_of(dof) && s.positions()[dof - 1] == 0.1);
+                                seen += s.seq;
+                            })
+                            .expect("drain");
+                    });
+                    if k >= 100 {
+                        publish += p;
+                        receive += r; // after start-up
+                    }
                 }
-            }
-            (seen, publish, receive)
-        };
-        // Clean up first, so that a failing assertion leaves nothing behind.
-        let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
-        assert!(left.is_empty(), "{wake:?}: {left:?}");
-        assert_eq!(seen, (0..1100).sum::<u64>(), "{wake:?}: every sample arrived");
-        assert_eq!(receive, 0, "{wake:?}: waiting and draining allocated {receive} times in 1000 rounds");
-        assert_eq!(publish, 1000, "{wake:?}: publishing: {publish} allocations for 1000 samples (one per loan)");
+                (seen, publish, receive)
+            };
+            // Clean up first, so that a failing assertion leaves nothing behind.
+            let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
+            let case = format!("{wake:?}, {dof} coordinates");
+            assert!(left.is_empty(), "{case}: {left:?}");
+            assert_eq!(seen, (0..1100).sum::<u64>(), "{case}: every sample arrived");
+            assert_eq!(receive, 0, "{case}: waiting and draining allocated {receive} times in 1000 rounds");
+            assert_eq!(publish, 1000, "{case}: publishing: {publish} allocations for 1000 samples (one per loan)");
+        }
     }
 }

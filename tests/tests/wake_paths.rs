@@ -7,7 +7,7 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use bus::message::StateSample;
+use bus::message::OwnedState;
 use bus::port::MEASUREMENT;
 use bus::{Bus, Domain, WakePath};
 use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain};
@@ -21,12 +21,12 @@ fn an_inlet_sleeps_out_its_timeout_and_wakes_on_a_notification() {
         {
             let bus = Bus::join(&domain, "wake-test").expect("bus");
             let inlet = bus.inlet(MEASUREMENT, 4).expect("inlet");
-            let outlet = bus.outlet(MEASUREMENT).expect("outlet");
+            let outlet = bus.outlet(MEASUREMENT, 2).expect("outlet");
             let start = Instant::now();
             assert!(!inlet.wait(Duration::from_millis(30)).expect("wait"), "{wake:?}: nothing was sent");
             let slept = start.elapsed();
             assert!(slept >= Duration::from_millis(29), "{wake:?}: slept only {slept:?} of 30 ms");
-            outlet.publish(StateSample::new(7, 0, &[1.0], &[0.0])).expect("publish");
+            outlet.publish_owned(&OwnedState::new(7, 0, &[1.0], &[0.0])).expect("publish");
             assert!(inlet.wait(Duration::from_secs(5)).expect("wait"), "{wake:?}: the notification woke it");
             let mut seqs = Vec::new();
             assert_eq!(inlet.drain(|s| seqs.push(s.seq)).expect("drain"), 1, "{wake:?}");
@@ -46,7 +46,7 @@ fn a_domain_refuses_a_process_of_another_event_concept() {
         let _inlet = first.inlet(MEASUREMENT, 4).expect("inlet");
         // fd-poll and timed-wait share one concept with each other, not with futex.
         let other = Bus::join(&futex.clone().with_wake_path(WakePath::FdPoll), "second").expect("bus");
-        let Err(err) = other.outlet(MEASUREMENT) else { panic!("an outlet of another concept was made") };
+        let Err(err) = other.outlet(MEASUREMENT, 2) else { panic!("an outlet of another concept was made") };
         let line = err.to_string();
         assert!(line.contains("runs another wake-up than unix-datagram (--wake-path fd-poll)"), "{line}");
         assert!(line.contains(&format!("domain {name:?}")), "{line}");

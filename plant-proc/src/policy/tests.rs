@@ -1,4 +1,4 @@
-use bus::message::{Command, StateSample};
+use bus::message::{OwnedCommand, OwnedState};
 
 use super::*;
 use crate::timing::TraceHeader;
@@ -16,8 +16,8 @@ fn config(watchdog: u64) -> PolicyConfig {
     }
 }
 
-fn command(seq: u64, u: f64) -> Command {
-    Command::answering(&StateSample::new(seq, seq * T, &[0.0], &[0.0]), &[u])
+fn command(seq: u64, u: f64) -> OwnedCommand {
+    OwnedCommand::answering(&OwnedState::new(seq, seq * T, &[0.0], &[0.0]).view(), &[u])
 }
 
 struct Harness {
@@ -38,7 +38,7 @@ impl Harness {
 
     fn admit(&mut self, k: u64, seq: u64, u: f64, at_ns: u64) {
         let notices = &mut self.notices;
-        self.policy.admit(&mut self.stats, k, &command(seq, u), at_ns, 1, &mut |n| notices.push(n));
+        self.policy.admit(&mut self.stats, k, &command(seq, u).view(), at_ns, 1, &mut |n| notices.push(n));
     }
 
     fn close(&mut self, k: u64) -> Vec<(u64, f64)> {
@@ -46,7 +46,7 @@ impl Harness {
         self.policy
             .close(&mut self.stats, k, 0, &mut |n| notices.push(n))
             .iter()
-            .map(|s| (s.offset_ns, s.u[0]))
+            .map(|(offset_ns, u)| (offset_ns, u[0]))
             .collect()
     }
 }

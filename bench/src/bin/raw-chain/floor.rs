@@ -10,7 +10,7 @@ use std::time::Duration;
 use bus::args::cpu_list;
 use bus::futex::PAYLOAD_WORDS;
 use bus::futex::{SharedHops, fork, wait_child};
-use bus::message::{Command, StateSample};
+use bus::message::{command_bytes, state_bytes};
 use bus::os;
 use plant_proc::stats::RunStats;
 use wire::cli::Failure;
@@ -25,9 +25,10 @@ const STOP: u32 = u32::MAX;
 /// How long a child waits for its next message before it gives up.
 const SILENCE: Duration = Duration::from_secs(5);
 
-/// Words of a state sample and of a command, as the stack's hops carry them.
-fn words<T>() -> usize {
-    std::mem::size_of::<T>().div_ceil(8)
+/// Words of a state sample and of a command of the raw chain (the cart's
+/// sizes), as the stack's hops carry them.
+fn words(bytes: usize) -> usize {
+    bytes.div_ceil(8)
 }
 
 /// A child: copies each message of hop `from` onto hop `to` until STOP (0),
@@ -79,8 +80,8 @@ pub fn run(args: &SourceArgs, relay_cpus: Option<Vec<usize>>) -> Result<(), Fail
         relay(&hops, (from, to), words, args.phases.then_some(name))
     };
     let children = [
-        fork(|| child((0, 1), words::<StateSample>(), "floor-forward")).map_err(Failure::failed)?,
-        fork(|| child((1, 2), words::<Command>(), "floor-answer")).map_err(Failure::failed)?,
+        fork(|| child((0, 1), words(state_bytes(crate::DOF)), "floor-forward")).map_err(Failure::failed)?,
+        fork(|| child((1, 2), words(command_bytes(1)), "floor-answer")).map_err(Failure::failed)?,
     ];
     prepare(args);
     let mut stats = RunStats::new(2, 1, 0);
@@ -104,7 +105,7 @@ pub fn run(args: &SourceArgs, relay_cpus: Option<Vec<usize>>) -> Result<(), Fail
 
 /// Publishes sample `k` (message k + 1); returns its stamp.
 fn publish(hops: &SharedHops, k: u64) -> u64 {
-    hops.hop(0).put(k as u32 + 1, &[k; PAYLOAD_WORDS][..words::<StateSample>()])
+    hops.hop(0).put(k as u32 + 1, &[k; PAYLOAD_WORDS][..words(state_bytes(crate::DOF))])
 }
 
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.

@@ -18,7 +18,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use bus::args::BusArgs;
-use bus::message::{Command, StateSample};
+use bus::message::{Header, Owned, OwnedCommand, StateHeader, StateSample};
 use bus::port::{COMMAND, MEASUREMENT, SENSOR};
 use bus::relay::{Silence, closing_line, relay};
 use bus::{Bus, Inlet, Outlet, os};
@@ -93,11 +93,10 @@ fn run(cli: &Cli) -> Result<(), Failure> {
         Role::Forward(relay_args) => {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
             let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
-            let output = bus.outlet(SENSOR).map_err(Failure::failed)?;
-            let forward = |s: &StateSample| {
-                let mut out = *s;
+            let output = bus.outlet(SENSOR, 2 * DOF).map_err(Failure::failed)?;
+            let forward = |s: &StateSample<'_>, out: &mut Owned<StateHeader>| {
+                out.copy_from(s);
                 out.stamps.noise_publish_ns = os::monotonic_ns();
-                out
             };
             let upstream: Upstream = |s| s.stamps.plant_publish_ns;
             let ends = (&input, &output, upstream);
@@ -106,11 +105,11 @@ fn run(cli: &Cli) -> Result<(), Failure> {
         Role::Answer(relay_args) => {
             let bus = Bus::join(&domain, "raw-answer").map_err(Failure::failed)?;
             let input = bus.inlet(SENSOR, 16).map_err(Failure::failed)?;
-            let output = bus.outlet(COMMAND).map_err(Failure::failed)?;
-            let answer = |s: &StateSample| {
-                let mut c = Command::answering(s, &[0.0]);
+            let output = bus.outlet(COMMAND, 1).map_err(Failure::failed)?;
+            let answer = |s: &StateSample<'_>, c: &mut OwnedCommand| {
+                c.values.resize(1, 0.0);
+                c.answer(s, |u| u.fill(0.0));
                 c.stamps.command_publish_ns = os::monotonic_ns();
-                c
             };
             let upstream: Upstream = |s| s.stamps.noise_publish_ns;
             let ends = (&input, &output, upstream);
@@ -119,22 +118,29 @@ fn run(cli: &Cli) -> Result<(), Failure> {
     }
 }
 
+/// The raw chain's plant size: the cart's (2 coordinates, 1 input).
+const DOF: usize = 2;
+
 /// Reads the upstream's publish stamp off a sample.
-type Upstream = fn(&StateSample) -> u64;
+type Upstream = fn(&StateSample<'_>) -> u64;
 
 /// A relay of the chain: the stack's relay loop, or the probe's with
 /// `--phases` (the third end reads the upstream's stamp off a sample).
-fn serve<O: std::fmt::Debug + bus::ZeroCopySend + 'static>(
+fn serve<H: Header>(
     (name, bus, args, start): (&str, &Bus, &RelayArgs, Instant),
-    (input, output, upstream): (&Inlet<StateSample>, &Outlet<O>, Upstream),
+    (input, output, upstream): (&Inlet<StateHeader>, &Outlet<H>, Upstream),
     silence: Silence,
-    mut step: impl FnMut(&StateSample) -> O,
+    mut step: impl FnMut(&StateSample<'_>, &mut Owned<H>),
 ) -> Result<(), Failure> {
     if args.phases {
         let phases = phases::relay(input, output, silence.running, upstream, step).map_err(Failure::failed)?;
         wire::say!("{}", phases.line(name));
     } else {
-        let relayed = relay((bus, SOURCE), input, output, silence, |s| Some(step(s))).map_err(Failure::failed)?;
+        let relayed = relay((bus, SOURCE), input, output, silence, |s, out| {
+            step(s, out);
+            true
+        })
+        .map_err(Failure::failed)?;
         wire::say!("{}", closing_line(name, &relayed, start.elapsed()));
     }
     Ok(())

@@ -19,7 +19,7 @@
 
 use std::time::Duration;
 
-use bus::message::StateSample;
+use bus::message::{Header, Owned, StateHeader, StateSample};
 use bus::{BusError, Inlet, Outlet, os};
 
 /// The phases of the hops one process served, ns, one entry per hop.
@@ -88,14 +88,15 @@ impl Phases {
 /// `upstream` reads the upstream's publish stamp off a sample. Stops after
 /// the end-of-run sample, on SIGINT/SIGTERM, or after `silence` without a
 /// sample.
-pub fn relay<O: std::fmt::Debug + bus::ZeroCopySend + 'static>(
-    input: &Inlet<StateSample>,
-    output: &Outlet<O>,
+pub fn relay<H: Header>(
+    input: &Inlet<StateHeader>,
+    output: &Outlet<H>,
     silence: Duration,
-    upstream: fn(&StateSample) -> u64,
-    mut step: impl FnMut(&StateSample) -> O,
+    upstream: fn(&StateSample<'_>) -> u64,
+    mut step: impl FnMut(&StateSample<'_>, &mut Owned<H>),
 ) -> Result<Phases, BusError> {
     let mut phases = Phases::default();
+    let mut out = Owned::<H>::default();
     let mut last = os::monotonic_ns();
     while !os::termination_requested() {
         input.wait(Duration::from_millis(20))?;
@@ -104,9 +105,9 @@ pub fn relay<O: std::fmt::Debug + bus::ZeroCopySend + 'static>(
         input.drain(|sample| {
             let got = os::monotonic_ns();
             end |= sample.is_end_of_run();
-            let out = step(sample);
+            step(sample, &mut out);
             let sending = os::monotonic_ns();
-            let sent = output.send(out).map(|_| os::monotonic_ns());
+            let sent = output.send(&out.header, &[&out.values]).map(|_| os::monotonic_ns());
             let notified = output.notify().map(|()| os::monotonic_ns());
             match (sent, notified) {
                 (Ok(sent), Ok(notified)) if first => {

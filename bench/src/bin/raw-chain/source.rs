@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use bus::handshake::{Expected, await_stack};
-use bus::message::{Command, FLAG_END_OF_RUN, StateSample};
+use bus::message::{Command, CommandHeader, FLAG_END_OF_RUN, StateHeader};
 use bus::port::{COMMAND, MEASUREMENT};
 use bus::{Bus, Domain, Inlet, Outlet, os};
 use clap::Args;
@@ -53,8 +53,8 @@ struct Summary {
 }
 
 struct Ends {
-    samples: Outlet<StateSample>,
-    commands: Inlet<Command>,
+    samples: Outlet<StateHeader>,
+    commands: Inlet<CommandHeader>,
     phases: Option<Phases>,
 }
 
@@ -83,10 +83,10 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
     let mut ends = Ends {
         commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
-        samples: bus.outlet(MEASUREMENT).map_err(Failure::failed)?,
+        samples: bus.outlet(MEASUREMENT, 2 * super::DOF).map_err(Failure::failed)?,
         phases: args.phases.then(Phases::default),
     };
-    await_stack(&bus, Expected { extra_measurement_subscribers: 0 }, startup).map_err(Failure::failed)?;
+    await_stack(&bus, Expected { extra_measurement_subscribers: 0, inputs: 1 }, startup).map_err(Failure::failed)?;
     prepare(args);
     let mut stats = RunStats::new(2, 1, 0);
     let started = os::monotonic_ns();
@@ -97,9 +97,8 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     if let Some(phases) = ends.phases.take() {
         wire::say!("{}", phases.line("raw-source"));
     }
-    let mut end = StateSample::new(ticks, 0, &[0.0; 2], &[0.0; 2]);
-    end.flags = FLAG_END_OF_RUN;
-    ends.samples.publish(end).map_err(Failure::failed)?;
+    let end = StateHeader { flags: FLAG_END_OF_RUN, ..StateHeader::new(ticks, 0, super::DOF) };
+    ends.samples.publish(&end, &[&ZEROS]).map_err(Failure::failed)?;
     let mode = match args.pace {
         Pace::Wall => "raw-wall",
         Pace::Lockstep => "raw-lockstep",
@@ -138,12 +137,15 @@ pub fn report(
     Ok(())
 }
 
+/// The state the source publishes every tick (the cart at rest).
+const ZEROS: [f64; 2 * super::DOF] = [0.0; 2 * super::DOF];
+
 /// A sample of tick `k`, stamped as it is published.
 fn publish(ends: &mut Ends, k: u64) -> Result<(), Failure> {
-    let mut s = StateSample::new(k, k, &[0.0; 2], &[0.0; 2]);
+    let mut s = StateHeader::new(k, k, super::DOF);
     let sending = os::monotonic_ns();
     s.stamps.plant_publish_ns = sending;
-    ends.samples.send(s).map_err(Failure::failed)?;
+    ends.samples.send(&s, &[&ZEROS]).map_err(Failure::failed)?;
     let sent = os::monotonic_ns();
     ends.samples.notify().map_err(Failure::failed)?;
     if let Some(phases) = &mut ends.phases {
@@ -166,7 +168,7 @@ fn wall(ends: &mut Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<
         stats.woke(woke.saturating_sub(deadline));
         let mut on_time = false;
         ends.commands
-            .drain(|c: &Command| {
+            .drain(|c: &Command<'_>| {
                 let arrival = c.stamps.command_publish_ns.min(woke);
                 let is_late = arrival >= t0 + (c.seq + 1) * period;
                 late += u64::from(is_late);
@@ -195,7 +197,7 @@ fn lockstep(ends: &mut Ends, stats: &mut RunStats, ticks: u64, silence: Duration
                 return Err(Failure::failed(format!("no command for tick {k} within {:.1} s", silence.as_secs_f64())));
             }
             ends.commands
-                .drain(|c: &Command| {
+                .drain(|c: &Command<'_>| {
                     if c.seq == k {
                         back = true;
                         stats.command(k, c.stamps.command_publish_ns.saturating_sub(c.stamps.plant_publish_ns), false);

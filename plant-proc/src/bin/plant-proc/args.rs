@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use bus::args::BusArgs;
-use bus::message::check_capacity;
 use models::Plant;
 use plant_proc::timing::{Schedule, TimingTrace};
 use wire::PlantFile;
@@ -121,7 +120,6 @@ impl Args {
     /// Checks every flag and the plant file.
     pub fn setup(&self) -> Result<Setup, Failure> {
         let file = PlantFile::load(&self.plant)?;
-        check_capacity(&self.plant, file.dof(), file.inputs()).map_err(Failure::Input)?;
         let plant =
             Plant::try_from_file(&file).map_err(|e| Failure::input(format!("{}: {e}", self.plant.display())))?;
         if self.rate == 0 || 1_000_000_000 % self.rate != 0 {

@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use bus::message::Command;
+use bus::message::{Command, CommandHeader};
 use bus::os;
 use plant_proc::run::Run;
 use plant_proc::timing::Schedule;
@@ -21,6 +21,53 @@ use crate::ports::{Announcer, Ports};
 /// Commands received before their tick, by `seq % INBOX`: the schedule
 /// may take a command in up to this many ticks after its own.
 const INBOX: usize = 4096;
+
+/// The commands received and not yet taken in, each with the instant it
+/// was received: a slot per `seq % INBOX`, m values each, in one buffer
+/// allocated at start.
+struct Inbox {
+    m: usize,
+    /// The header, the instant, and whether the values are the plant's size.
+    slots: Vec<Option<(CommandHeader, u64, bool)>>,
+    values: Vec<f64>,
+}
+
+impl Inbox {
+    fn new(m: usize) -> Self {
+        Self { m, slots: vec![None; INBOX], values: vec![0.0; INBOX * m] }
+    }
+
+    fn slot(seq: u64) -> usize {
+        seq as usize % INBOX
+    }
+
+    fn holds(&self, seq: u64) -> bool {
+        self.slots[Self::slot(seq)].is_some_and(|(h, _, _)| h.seq == seq)
+    }
+
+    /// Keeps `c`, received at `now`, unless its tick is in already (the
+    /// first answer for a tick counts). A command of another size than the
+    /// plant's is kept without its values: the policy rejects it.
+    fn keep(&mut self, c: &Command<'_>, now: u64) {
+        if self.holds(c.seq) {
+            return;
+        }
+        let i = Self::slot(c.seq);
+        let whole = c.values.len() == self.m;
+        if whole {
+            self.values[i * self.m..(i + 1) * self.m].copy_from_slice(c.values);
+        }
+        self.slots[i] = Some((c.header, now, whole));
+    }
+
+    /// The command of tick `seq`, taken out, with the instant it came.
+    fn take(&mut self, seq: u64) -> Option<(Command<'_>, u64)> {
+        let i = Self::slot(seq);
+        let (header, received, whole) = self.slots[i].take().filter(|(h, _, _)| h.seq == seq)?;
+        let values = if whole { &self.values[i * self.m..(i + 1) * self.m] } else { &[][..] };
+        Some((Command { header, values }, received))
+    }
+}
 
 /// Runs `ticks` ticks of `schedule`; `silence` is how long a command may
 /// take. With `scheduled_latency` the summary's loop latency is the
@@ -35,7 +82,7 @@ pub fn run(
     announcer: &mut Announcer,
 ) -> Result<(), Failure> {
     let period = run.sim().period_ns();
-    let mut inbox: Vec<Option<(Command, u64)>> = vec![None; INBOX];
+    let mut inbox = Inbox::new(run.sim().plant().inputs());
     let mut published = 0;
     for k in 0..ticks {
         if os::termination_requested() {
@@ -46,8 +93,7 @@ pub fn run(
             await_command(ports, run, &mut inbox, k, silence)?;
         }
         for a in schedule.arrivals(k) {
-            let slot = &mut inbox[a.seq as usize % INBOX];
-            let (command, received) = slot.take().filter(|(c, _)| c.seq == a.seq).ok_or_else(|| {
+            let (command, received) = inbox.take(a.seq).ok_or_else(|| {
                 Failure::failed(format!(
                     "tick {k}: the command for tick {} is not in (the schedule is not causal)",
                     a.seq
@@ -68,26 +114,12 @@ pub fn run(
 
 /// Sleeps on the command topic until the command for tick `k`, just
 /// published, is in the inbox.
-fn await_command(
-    ports: &Ports,
-    run: &Run,
-    inbox: &mut [Option<(Command, u64)>],
-    k: u64,
-    silence: Duration,
-) -> Result<(), Failure> {
+fn await_command(ports: &Ports, run: &Run, inbox: &mut Inbox, k: u64, silence: Duration) -> Result<(), Failure> {
     let since = Instant::now();
     loop {
         let now = os::monotonic_ns();
-        ports
-            .commands
-            .drain(|c: &Command| {
-                let slot = &mut inbox[c.seq as usize % INBOX];
-                if slot.is_none_or(|(held, _)| held.seq != c.seq) {
-                    *slot = Some((*c, now)); // the first answer for a tick counts
-                }
-            })
-            .map_err(Failure::failed)?;
-        if inbox[k as usize % INBOX].is_some_and(|(c, _)| c.seq == k) {
+        ports.commands.drain(|c: &Command<'_>| inbox.keep(c, now)).map_err(Failure::failed)?;
+        if inbox.holds(k) {
             return Ok(());
         }
         if os::termination_requested() {

@@ -35,10 +35,10 @@ fn run(args: &Args) -> Result<(), Failure> {
     let domain = args.bus.domain()?;
     let silence = args.bus.silence()?;
     os::catch_termination();
-    let ports = Ports::open(&domain).map_err(Failure::failed)?;
+    let ports = Ports::open(&domain, setup.plant.dof()).map_err(Failure::failed)?;
     await_stack(
         &ports.bus,
-        Expected { extra_measurement_subscribers: usize::from(args.wait_for_recorder) },
+        Expected { extra_measurement_subscribers: usize::from(args.wait_for_recorder), inputs: setup.plant.inputs() },
         silence.startup,
     )
     .map_err(Failure::failed)?;

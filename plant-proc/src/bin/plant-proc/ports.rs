@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use bus::message::{Command, EventKind, FLAG_END_OF_RUN, PlantEvent};
+use bus::message::{CommandHeader, EventKind, FLAG_END_OF_RUN, PlantEvent, StateHeader};
 use bus::port::{COMMAND, EVENTS, MEASUREMENT, SENSOR};
 use bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 use plant_proc::policy::{Notice, PolicyConfig};
@@ -10,42 +10,43 @@ use plant_proc::run::Run;
 
 pub struct Ports {
     pub bus: Bus,
-    pub commands: Inlet<Command>,
-    measurement: Outlet<bus::message::StateSample>,
+    pub commands: Inlet<CommandHeader>,
+    measurement: Outlet<StateHeader>,
     events: Outlet<PlantEvent>,
 }
 
 impl Ports {
-    pub fn open(domain: &Domain) -> Result<Self, BusError> {
+    /// The ends of a plant of `dof` coordinates: its samples are sized for it.
+    pub fn open(domain: &Domain, dof: usize) -> Result<Self, BusError> {
         let bus = Bus::join(domain, nodes::PLANT)?;
         Ok(Self {
             commands: bus.inlet(COMMAND, 64)?,
-            measurement: bus.outlet(MEASUREMENT)?,
-            events: bus.outlet(EVENTS)?,
+            measurement: bus.outlet(MEASUREMENT, 2 * dof)?,
+            events: bus.outlet(EVENTS, 0)?,
             bus,
         })
     }
 
     /// Publishes the current tick's measurement, stamped now; returns the stamp.
     pub fn publish_measurement(&self, run: &Run) -> Result<u64, BusError> {
-        let mut m = run.measurement();
-        m.stamps.plant_publish_ns = os::monotonic_ns();
-        self.measurement.publish(m)?;
-        Ok(m.stamps.plant_publish_ns)
+        let (mut header, parts) = run.measurement();
+        header.stamps.plant_publish_ns = os::monotonic_ns();
+        self.measurement.publish(&header, &parts)?;
+        Ok(header.stamps.plant_publish_ns)
     }
 
     /// Publishes a plant event about tick `seq` (of `period_ns`).
     pub fn event(&self, kind: EventKind, seq: u64, period_ns: u64) -> Result<(), BusError> {
-        self.events.publish(PlantEvent::new(kind, seq, seq * period_ns, os::monotonic_ns())).map(|_| ())
+        self.events.publish(&PlantEvent::new(kind, seq, seq * period_ns, os::monotonic_ns()), &[]).map(|_| ())
     }
 
     /// The last measurement, flagged as the end of the run, and the
     /// end-of-run event.
     pub fn announce_end(&self, run: &Run) -> Result<(), BusError> {
-        let mut m = run.measurement();
-        m.flags = FLAG_END_OF_RUN;
-        m.stamps.plant_publish_ns = os::monotonic_ns();
-        self.measurement.publish(m)?;
+        let (mut header, parts) = run.measurement();
+        header.flags = FLAG_END_OF_RUN;
+        header.stamps.plant_publish_ns = os::monotonic_ns();
+        self.measurement.publish(&header, &parts)?;
         self.event(EventKind::EndOfRun, run.sim().tick(), run.sim().period_ns())
     }
 

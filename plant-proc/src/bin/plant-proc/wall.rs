@@ -58,7 +58,7 @@ pub fn run(ports: &Ports, run: &mut Run, ticks: u64, announcer: &mut Announcer) 
         }
         ports
             .commands
-            .drain(|c: &Command| {
+            .drain(|c: &Command<'_>| {
                 let arrival = c.stamps.command_publish_ns.min(woke);
                 let latency = arrival.saturating_sub(c.stamps.plant_publish_ns);
                 run.admit(c, arrival.saturating_sub(t0), latency, &mut |n| announcer.notice(n));
