@@ -15,10 +15,15 @@ use nalgebra::{Complex, DMatrix, dmatrix};
 use rand::{RngExt, SeedableRng};
 use serde_json::Value;
 
-const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/care_lyapunov_reference.json");
+fn reference_file() -> String {
+    format!(
+        "{}/tests/data/care_lyapunov_reference.json",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    )
+}
 
 fn reference_cases() -> Vec<Value> {
-    let text = std::fs::read_to_string(REFERENCE).expect("reference file (run the script in tests/data)");
+    let text = std::fs::read_to_string(reference_file()).expect("reference file (run the script in tests/data)");
     let doc: Value = serde_json::from_str(&text).expect("reference JSON");
     doc["cases"].as_array().expect("cases array").clone()
 }

@@ -213,7 +213,10 @@ fn bad_input_is_one_line_and_exit_2() {
 
 #[test]
 fn simulate_checks_fig3_and_refuses_a_fractional_delay() {
-    let controller = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let controller = format!(
+        "{}/../controllers/manipulator-paper.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     let v = common::fig3_simulation(&controller);
     let last = v[0]["final_deviation"].as_f64().expect("final deviation");
     println!("final max|theta| after 5 s: {last} (Fig. 3: < 1e-3)");

@@ -13,7 +13,10 @@ use wire::ControllerFile;
 use wire::law::{ControlLaw, DelayRounding};
 
 fn controller(name: &str) -> String {
-    format!("{}/../controllers/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!(
+        "{}/../controllers/{name}",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    )
 }
 
 fn scratch(name: &str, text: &str) -> String {

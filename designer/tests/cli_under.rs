@@ -71,7 +71,10 @@ fn sweep_draws_fig6_and_agrees_with_roots() {
 fn the_sweep_is_the_one_before_issue_15() {
     // tests/data/fig6_sweep_before_issue15.json: the 301-point sweep of the
     // designer before the certified continuation (make_fig6_sweep_reference.sh).
-    let path = format!("{}/tests/data/fig6_sweep_before_issue15.json", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/tests/data/fig6_sweep_before_issue15.json",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     let before: Value = serde_json::from_str(&std::fs::read_to_string(path).expect("reference")).expect("JSON");
     let now = common::fig6_sweep();
     let (tau, alpha) = (&now["tau"], &now["curves"][0]["abscissa"]);
@@ -98,7 +101,10 @@ fn region_lqr_and_roots_write_their_files() {
     assert_eq!(r["stable"], Value::Bool(true));
     assert!((num(&r["abscissa"]) - num(&v["abscissa"])).abs() < 1e-9);
     // Padé is labelled approximate, and close at a high order (O11).
-    let paper = format!("{}/../controllers/dip-cart-pdp-paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let paper = format!(
+        "{}/../controllers/dip-cart-pdp-paper.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     let exact = json(&["roots", "--plant", &dip(), "--controller", &paper, "--format", "json"]);
     let pade = json(&["roots", "--plant", &dip(), "--controller", &paper, "--method", "pade:6", "--format", "json"]);
     assert_eq!(pade["approximate"], Value::Bool(true));
@@ -137,7 +143,10 @@ fn bad_input_of_the_under_actuated_commands() {
         &["under", "--plant", &plant("chain-100.toml"), "--optimize"],
         &["--optimize", "chain-100.toml", "101 unknowns", "search budget of 64"],
     );
-    let manipulator = format!("{}/../controllers/manipulator-paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let manipulator = format!(
+        "{}/../controllers/manipulator-paper.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     bad(
         &["roots", "--plant", &dip(), "--controller", &manipulator],
         &["manipulator-paper.toml", "dof/inputs", "plant has 2 and 1"],
@@ -145,12 +154,18 @@ fn bad_input_of_the_under_actuated_commands() {
     bad(&["sweep", "--plant", &dip(), "--kdp", "1,2,3", "--tau-max", "0.3"], &["--kdp", "has 3 values"]);
     bad(&["under", "--plant", &dip(), "--q", "1,2"], &["--q", "1 or 4 values"]);
     bad(&["linearize", "--plant", &dip(), "--format", "csv"], &["--format csv"]);
-    let manipulator_plant = format!("{}/../plants/manipulator.toml", env!("CARGO_MANIFEST_DIR"));
+    let manipulator_plant = format!(
+        "{}/../plants/manipulator.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     bad(&["region", "--plant", &manipulator_plant, "--out", "x.svg"], &["manipulator.toml", "m n = 2"]);
 }
 
 fn controller(name: &str) -> String {
-    format!("{}/../controllers/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!(
+        "{}/../controllers/{name}",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    )
 }
 
 /// `pdp-design noise`: the paper's PDP and the LQR baseline at power 1e-9

@@ -64,8 +64,11 @@ fn pdp(kp: &[[f64; 2]; 2], kdp: &[[f64; 2]; 2], x: [f64; 2], y: [f64; 2]) -> [f6
 
 /// The manipulator of `plants/manipulator.toml` (Table 1).
 fn manipulator() -> Result<Plant, Box<dyn Error>> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../plants/manipulator.toml");
-    let file = wire::PlantFile::load(Path::new(path))?;
+    let path = format!(
+        "{}/../plants/manipulator.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
+    let file = wire::PlantFile::load(Path::new(&path))?;
     Ok(Plant::try_from_file(&file)?)
 }
 

@@ -12,12 +12,17 @@ use models::LinearPlant;
 use nalgebra::DMatrix;
 
 fn dip() -> LinearPlant {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../plants/dip-cart.toml"));
-    models::Plant::from_file(&wire::PlantFile::load(path).expect("plant file")).linearize()
+    let path = std::path::PathBuf::from(format!(
+        "{}/../plants/dip-cart.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    ));
+    models::Plant::from_file(&wire::PlantFile::load(&path).expect("plant file")).linearize()
 }
 
 fn controller(name: &str) -> wire::ControllerFile {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../controllers").join(name);
+    let path = Path::new(&std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR"))
+        .join("../controllers")
+        .join(name);
     wire::ControllerFile::load(&path).expect("controller file")
 }
 

@@ -1,8 +1,6 @@
 //! §4.1 of the paper: the fully actuated manipulator (Eqs. 48-53), and
 //! Lemma 1 against the exact root count.
 
-use std::path::Path;
-
 use designer::fully::{ModalGains, design_fully};
 use designer::mode::ModalEquation;
 use designer::spectrum::SpectrumOptions;
@@ -10,8 +8,11 @@ use nalgebra::{DMatrix, dmatrix};
 use rand::{RngExt, SeedableRng};
 
 fn manipulator() -> models::LinearPlant {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../plants/manipulator.toml"));
-    let file = wire::PlantFile::load(path).expect("plant file");
+    let path = std::path::PathBuf::from(format!(
+        "{}/../plants/manipulator.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    ));
+    let file = wire::PlantFile::load(&path).expect("plant file");
     models::Plant::from_file(&file).linearize()
 }
 

@@ -1,16 +1,17 @@
 //! §4.2 of the paper: the double inverted pendulum on a cart (Eqs. 57-64,
 //! Figs. 5-6), each figure printed beside the published one.
 
-use std::path::Path;
-
 use designer::spectrum::SpectrumOptions;
 use designer::under::design::{TauChoice, design_under};
 use designer::under::step1::position_feedback;
 use nalgebra::{DMatrix, DVector};
 
 fn dip() -> models::LinearPlant {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../plants/dip-cart.toml"));
-    models::Plant::from_file(&wire::PlantFile::load(path).expect("plant file")).linearize()
+    let path = std::path::PathBuf::from(format!(
+        "{}/../plants/dip-cart.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    ));
+    models::Plant::from_file(&wire::PlantFile::load(&path).expect("plant file")).linearize()
 }
 
 fn weights() -> (DMatrix<f64>, DMatrix<f64>) {

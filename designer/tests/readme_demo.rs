@@ -11,7 +11,7 @@ use common::{json, num, plant};
 use serde_json::Value;
 
 fn repo(path: &str) -> String {
-    format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/../{path}", std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR"))
 }
 
 /// `value` as docs/designer.md prints it, with `decimals` decimals.

@@ -17,7 +17,10 @@ use models::LinearPlant;
 use nalgebra::DMatrix;
 
 fn linear(name: &str) -> LinearPlant {
-    let path = format!("{}/../plants/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../plants/{name}",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     let file = wire::PlantFile::load(Path::new(&path)).expect("plant file");
     models::Plant::try_from_file(&file).expect("plant").linearize()
 }
@@ -59,7 +62,10 @@ fn fully_goes_through_the_retries() {
 #[test]
 fn roots_of_a_controller_file_go_through_the_retries() {
     // What `pdp-design roots --window 5` computes for the paper's controller file.
-    let path = format!("{}/../controllers/dip-cart-pdp-paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../controllers/dip-cart-pdp-paper.toml",
+        std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")
+    );
     let file = wire::ControllerFile::load(Path::new(&path)).expect("controller file");
     let pdp = file.pdp.expect("a pdp law");
     let system = DelayedSecondOrder::pdp(

@@ -11,7 +11,7 @@
 //! jump-linear second moment with dropped commands against a Monte Carlo
 //! run of the law.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use designer::noise::{Covariance, Feedback, SensorNoise, covariance};
 use designer::position_only::kalman;
@@ -31,8 +31,8 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 
 const RATE: f64 = 1000.0;
 
-fn root() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+fn root() -> PathBuf {
+    Path::new(&std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")).join("..")
 }
 
 fn dip() -> LinearPlant {

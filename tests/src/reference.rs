@@ -63,8 +63,16 @@ impl Scenario {
 }
 
 /// The workspace root.
+///
+/// Read at run time, not with `env!`: a test binary that another checkout
+/// built into the shared target folder would otherwise read that
+/// checkout's files.
 pub fn root() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+    static ROOT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    ROOT.get_or_init(|| {
+        let dir = std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR");
+        Path::new(&dir).join("..")
+    })
 }
 
 /// Runs `s` in process under the ideal schedule (lockstep): returns the

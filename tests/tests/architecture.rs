@@ -46,7 +46,7 @@ fn graph() -> (BTreeMap<String, BTreeSet<String>>, BTreeSet<String>) {
     let host = rustc.lines().find_map(|l| l.strip_prefix("host: ")).expect("host triple");
     let out = Command::new(env!("CARGO"))
         .args(["metadata", "--format-version", "1", "--offline", "--locked", "--filter-platform", host])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -119,4 +119,32 @@ fn pure_crates_never_reach_iceoryx2_or_rerun() {
     // The check sees the real graph: the recorder does reach rerun.
     assert!(under(&deps, "recorder").contains("rerun"));
     assert!(under(&deps, "bus").contains("iceoryx2"));
+}
+
+/// Every Rust file of the workspace (not `target/`), with its text.
+fn sources(dir: &std::path::Path, out: &mut Vec<(std::path::PathBuf, String)>) {
+    for entry in std::fs::read_dir(dir).expect("read the workspace").flatten() {
+        let path = entry.path();
+        let name = entry.file_name();
+        if path.is_dir() && name != "target" && !name.to_string_lossy().starts_with('.') {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push((path.clone(), std::fs::read_to_string(&path).expect("a source file")));
+        }
+    }
+}
+
+/// Checkouts share one target folder (scripts/lib/env.sh), and cargo takes
+/// a test binary built by another checkout of the same sources as fresh:
+/// a path baked in at compile time would then point into that other
+/// checkout (CI's, gone after its run). Tests read the manifest folder at
+/// run time instead.
+#[test]
+fn no_source_bakes_in_the_checkout_s_path() {
+    let baked = ["env!(", "\"CARGO_MANIFEST_DIR\")"].concat();
+    let mut files = Vec::new();
+    sources(stack_tests::reference::root(), &mut files);
+    assert!(files.len() > 100, "{} files", files.len());
+    let offenders: Vec<_> = files.iter().filter(|(_, text)| text.contains(&baked)).map(|(p, _)| p).collect();
+    assert!(offenders.is_empty(), "{baked} in {offenders:?}");
 }

@@ -73,7 +73,7 @@ fn a_replay_without_its_wall_runs_is_refused() {
 
 #[test]
 fn the_repository_has_the_pendulum_and_manipulator_contenders() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = Path::new(&std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR")).join("..");
     let c = Study::default_contenders(&root.join("plants/dip-cart.toml"), &root.join("controllers")).unwrap();
     let ids: Vec<&str> = c.iter().map(|c| c.id.as_str()).collect();
     assert!(ids.starts_with(&["pdp-paper", "pdp-optimized"]) && ids.contains(&"lqr-difference"), "{ids:?}");

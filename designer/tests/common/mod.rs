@@ -10,7 +10,7 @@ use serde_json::Value;
 
 /// A plant file of the repository.
 pub fn plant(name: &str) -> String {
-    format!("{}/../plants/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/../plants/{name}", std::env::var("CARGO_MANIFEST_DIR").expect("cargo test sets CARGO_MANIFEST_DIR"))
 }
 
 /// Runs `pdp-design` with `args`.

@@ -8,7 +8,10 @@ use wire::{PlantFile, TwoLinkParams};
 
 /// Loads `plants/<name>.toml` of the workspace.
 pub fn load(name: &str) -> (PlantFile, Plant) {
-    let path = format!("{}/../plants/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    // At run time, not `env!`: a test binary built in another checkout
+    // sharing the target folder would otherwise read that checkout's files.
+    let dir = std::env::var("CARGO_MANIFEST_DIR").expect("run by cargo test, which sets CARGO_MANIFEST_DIR");
+    let path = format!("{dir}/../plants/{name}.toml");
     let file = PlantFile::load(Path::new(&path)).expect("the workspace's plant files are valid");
     let plant = Plant::from_file(&file);
     (file, plant)
