@@ -249,13 +249,15 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, Failure> {
     let base = path.parent().unwrap_or(Path::new("."));
     resolve_paths(&mut table, |p| base.join(p));
     for set in sets {
-        let before = typed(&table).err().map(|e| e.message().to_owned());
         apply(&mut table, set)?;
-        // A missing field may come from a later --set; anything else new
-        // is this one's fault.
-        if let Err(e) = typed(&table)
+        // Its table alone: a wrong type or an unknown field there is this
+        // set's fault (the file as written had none), and shows before any
+        // missing field, which a later --set may give. (The whole file
+        // would report another table's missing field first.)
+        let name = set.split(['.', '=']).next().unwrap_or_default();
+        let alone: toml::Table = table.get(name).map(|v| (name.to_owned(), v.clone())).into_iter().collect();
+        if let Err(e) = typed(&alone)
             && !is_missing(&e)
-            && Some(e.message()) != before.as_deref()
         {
             return Err(Failure::input(format!("--set {set}: {}", e.message().trim_end())));
         }

@@ -90,6 +90,9 @@ fn bad_stack_files_are_refused_with_the_line_and_column() {
         ("run.mode=replay", "run.replay: mode replay needs the timing trace"),
         ("noise.sample_time_s=1e-7", "noise.sample_time_s: 0.0000001: noise-proc holds a sample at least 1 us"),
         ("run.duration_s=0.0001", "run.duration_s: 0.0001: shorter than one tick"),
+        ("run.rate_hz=-5", "--set run.rate_hz=-5: invalid value: integer `-5`, expected u32"),
+        ("run.rate_hz=0", "run.rate_hz: 0: must divide 1e9"),
+        ("placement.cpus=9999", "placement.cpus: 9999: CPU 9999 does not exist here"),
     ] {
         let (code, _, err) = pdp(&["check", &f, "--set", set]);
         assert_eq!(code, Some(2), "{set}: {err}");
@@ -303,4 +306,42 @@ fn ps_never_takes_another_programs_shared_memory_for_a_domain() {
     let _ = std::fs::remove_file(&foreign);
     assert_eq!(code, Some(0));
     assert!(kept && !out.contains("qipcfake"), "{out}");
+}
+
+/// run-stack.sh's `--rate -5` (which once started all three processes, each
+/// then failing on clap's "unexpected argument") is refused before anything
+/// starts, naming the field.
+#[test]
+fn run_stack_refuses_a_negative_rate_before_anything_starts() {
+    let repo = |p: &str| root().join(p).display().to_string();
+    let out = std::process::Command::new("bash")
+        .arg(root().join("scripts/run-stack.sh"))
+        .args(["--plant", &repo("plants/dip-cart.toml"), "--controller", &repo("controllers/dip-cart-lqr.toml")])
+        .args(["--mode", "lockstep", "--rate", "-5", "--duration", "1", "--initial", "0,0", "--domain", "t-rate-5"])
+        .env("PDP_BIN", stack_tests::stack::bin_dir())
+        .output()
+        .expect("run-stack.sh");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end(), "pdp-stack: --set run.rate_hz=-5: invalid value: integer `-5`, expected u32");
+    assert_nothing_left("t-rate-5");
+}
+
+/// A second run in a domain where a stack runs is refused, naming who uses
+/// it, and the first run goes on untouched.
+#[test]
+fn a_domain_in_use_is_refused() {
+    let first = launch(&Scenario::pendulum_pdp(3.0), "wall", &[]);
+    running("plant-proc", &first.domain);
+    let file = first.dir.join("second.toml");
+    std::fs::write(&file, stack_file(&Scenario::pendulum_pdp(1.0), "lockstep", &first.domain, &first.dir))
+        .expect("stack file");
+    let (code, _, err) = pdp(&["run", &file.display().to_string()]);
+    assert_eq!(code, Some(2), "{err}");
+    let want = format!("pdp-stack: domain {:?} is in use by ", first.domain);
+    assert!(err.starts_with(&want) && err.contains("plant-proc (pid ") && err.contains("choose another"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let done = first.finish(false);
+    assert!(done.output.status.success(), "{}", done.stderr());
+    assert_eq!(done.outcome()["ticks"], 3000);
 }
