@@ -50,13 +50,13 @@ case "$repeats" in ""|*[!0-9]*|0) die "--repeats $repeats: a whole number >= 1";
 awk -v d="$duration" 'BEGIN { exit !(d + 0 > 0) }' || die "--duration $duration: must be a positive number of seconds"
 why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why"
 IFS=, read -ra wake_list <<< "$wakes"
-why=$(placement_error "${placement:-none}"); [ -z "$why" ] || die "$why"
 wall_place=${placement:-$DEFAULT_WALL_PLACEMENT} lockstep_place=${placement:-$DEFAULT_LOCKSTEP_PLACEMENT}
 
 if [ -z "${PDP_BIN:-}" ]; then
     build_stack >/dev/null 2>&1 || build_stack
     PDP_BIN=$BIN
 fi
+why=$(placement_error "${placement:-none}"); [ -z "$why" ] || die "$why" # pdp-stack knows the presets
 mkdir -p "$out"
 rm -f "$out"/*.json "$out"/*.log "$out"/*.rrd
 

@@ -1,18 +1,11 @@
-# Placements of a process set on the CPUs: which CPUs each role runs on.
+# Placements of a process set on the CPUs, for the scripts that start the
+# raw chains themselves: the presets of stack files (none, one, split; what
+# each does: stack/src/placement.rs), asked of `pdp-stack placement`.
 # Sourced, not run. Roles: clock (plant-proc, raw-chain source), relay
 # (noise-proc, controller-proc, the raw chain's relays), recorder.
 #
-#   none   wherever the scheduler puts them
-#   one    the loop (clock and relays) on the first CPU: a strictly
-#          sequential chain, no hop crosses CPUs, no wake-up waits for an
-#          idle CPU to come out of its sleep state; the recorder, off the
-#          loop, on the last CPU
-#   split  the clock and the recorder on the first CPU, the relays on the
-#          second
-#
 # scripts/bench-latency.sh --placement measures them (docs/latency.md).
 # The defaults, from those measurements: one for wall and for lockstep.
-PLACEMENTS="none one split"
 DEFAULT_WALL_PLACEMENT=one
 DEFAULT_LOCKSTEP_PLACEMENT=one
 
@@ -27,10 +20,12 @@ wake_paths_error() {
     done
 }
 
-# placement_error NAME: why NAME is not a placement (nothing if it is one).
+# placement_error NAME: why NAME is not a placement (nothing if it is one);
+# pdp-stack knows the presets ($PDP_BIN: the build's programs).
 placement_error() {
-    case " $PLACEMENTS " in *" $1 "*) return 0;; esac
-    echo "--placement $1: use one of: $PLACEMENTS"
+    local why
+    why=$("$PDP_BIN/pdp-stack" placement "$1" 2>&1 >/dev/null) && return 0
+    echo "--placement ${why#pdp-stack: placement.preset: }"
 }
 
 # cpu_error LIST: why LIST (0, 1, 0,1, 0-1) does not name CPUs of this
@@ -50,15 +45,10 @@ for part in sys.argv[1].split(","):
 PY
 }
 
-# placement_cpu NAME ROLE: the CPU list of ROLE under NAME (empty: none).
+# placement_cpu NAME ROLE: the CPU list of ROLE (clock, relay, recorder)
+# under NAME (empty: unpinned), as pdp-stack places a stack's processes.
 placement_cpu() {
-    local first second
-    read -r first second < <(python3 -c 'import os; c = sorted(os.sched_getaffinity(0)); print(c[0], c[-1])')
-    case "$1:$2" in
-        none:*) ;;
-        one:recorder) echo "$second";;
-        one:*) echo "$first";;
-        split:relay) echo "$second";;
-        split:*) echo "$first";;
-    esac
+    local role=$2
+    case "$role" in clock) role=plant;; relay) role=noise;; esac
+    "$PDP_BIN/pdp-stack" placement "$1" | awk -v r="$role" '$1 == r && $2 != "-" { print $2 }'
 }

@@ -118,7 +118,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         (
             "bench-latency.sh",
             vec!["--placement", "spread"],
-            "bench-latency: --placement spread: use one of: none one split",
+            "bench-latency: --placement \"spread\": use one of none, one, split",
         ),
         (
             "bench-latency.sh",

@@ -345,3 +345,27 @@ fn a_domain_in_use_is_refused() {
     assert!(done.output.status.success(), "{}", done.stderr());
     assert_eq!(done.outcome()["ticks"], 3000);
 }
+
+/// `pdp-stack placement PRESET` (what the latency scripts pin the raw
+/// chains by) gives each process the CPUs a stack of that preset gets.
+#[test]
+fn the_placement_command_agrees_with_the_stacks_placement() {
+    let file = root().join("stacks/cart-pdp.toml").display().to_string();
+    for preset in ["none", "one", "split"] {
+        let (code, out, err) = pdp(&["placement", preset]);
+        assert_eq!(code, Some(0), "{err}");
+        let set = format!("placement.preset={preset}");
+        let (code, graph, err) = pdp(&["graph", &file, "--set", &set]);
+        assert_eq!(code, Some(0), "{err}");
+        for (role, program) in [("plant", "plant-proc"), ("controller", "controller-proc"), ("noise", "noise-proc")] {
+            let cpus = out.lines().find_map(|l| l.strip_prefix(&format!("{role} "))).expect(&out);
+            let want = if cpus == "-" { "any CPU".to_owned() } else { format!("CPU {cpus}") };
+            let line = graph.lines().find(|l| l.trim_start().starts_with(program)).expect(&graph);
+            assert!(line.contains(&want), "{preset}: {role} {cpus}, but the stack's graph says {line:?}");
+        }
+        assert_eq!(out.lines().count(), 4, "{out}");
+    }
+    let (code, _, err) = pdp(&["placement", "spread"]);
+    assert_eq!(code, Some(2));
+    assert_eq!(err.trim_end(), "pdp-stack: placement.preset: \"spread\": use one of none, one, split");
+}

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use pdp_stack::check::{Stack, check};
-use pdp_stack::file::load;
+use pdp_stack::file::{PlacementSection, load};
+use pdp_stack::placement::{Placement, Role};
 use pdp_stack::{graph, ps, supervise};
 use wire::cli::{Failure, finish};
 
@@ -65,6 +66,14 @@ enum Action {
         #[arg(long)]
         dot: bool,
     },
+    /// Print the CPUs of each process under a placement preset (none,
+    /// one, split; default one), one `ROLE CPUS` line each (`-`: unpinned):
+    /// what a stack gets, for scripts that start processes themselves.
+    Placement {
+        /// The preset.
+        #[arg(default_value = "one")]
+        preset: String,
+    },
     /// List the domains on this machine and their processes.
     Ps {
         /// Remove the files of domains with no live process.
@@ -122,6 +131,15 @@ fn act(action: Action) -> Result<i32, Failure> {
         Action::Graph { source, dot } => {
             let stack = checked(&source.file, &source.sets)?;
             print!("{}", if dot { graph::dot(&stack) } else { graph::text(&stack) });
+            Ok(0)
+        }
+        Action::Placement { preset } => {
+            let section = PlacementSection { preset: Some(preset), ..PlacementSection::default() };
+            let placement =
+                Placement::of(&section).map_err(|(field, why)| Failure::input(format!("{field}: {why}")))?;
+            for role in [Role::Plant, Role::Controller, Role::Noise, Role::Recorder] {
+                println!("{} {}", role.name(), placement.cpus(role).as_deref().unwrap_or("-"));
+            }
             Ok(0)
         }
         Action::Ps { clean } => {
