@@ -44,6 +44,19 @@ pub fn members(domain: &Domain) -> Result<Vec<Member>, BusError> {
     Ok(found)
 }
 
+/// The node ids of the live processes of `domain`.
+pub fn alive_ids(domain: &Domain) -> Result<Vec<iceoryx2::identifiers::UniqueNodeId>, BusError> {
+    let mut found = Vec::new();
+    Node::<ipc::Service>::list(&domain.config(), |state| {
+        if let NodeState::Alive(view) = &state {
+            found.push(*view.id());
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| BusError::new("list nodes", e))?;
+    Ok(found)
+}
+
 /// Whether a live process of `domain` joined it as `name`.
 pub fn is_alive(domain: &Domain, name: &str) -> Result<bool, BusError> {
     Ok(members(domain)?.iter().any(|m| m.alive && m.name == name))

@@ -145,8 +145,10 @@ impl Bus {
         Ok(Inlet { ends, topic, wake: self.domain.wake_path(), consumed: Cell::new(false) })
     }
 
-    /// The slice length each publisher of `topic` was created for (its
-    /// data segment's current maximum), in no particular order.
+    /// The slice length each publisher of `topic` of a live process was
+    /// created for (iceoryx2 keeps the creation length even after the
+    /// publisher's segment grew), in no particular order. A dead process's
+    /// publisher, not yet cleaned up, is left out.
     pub fn publisher_lengths<H: Header>(&self, topic: Topic<H>) -> Result<Vec<usize>, BusError> {
         fn list<S: Service, H: Header>(
             domain: &Domain,
@@ -154,9 +156,12 @@ impl Bus {
             topic: Topic<H>,
         ) -> Result<Vec<usize>, BusError> {
             let (data, _) = services(domain, node, topic)?;
+            let alive = nodes::alive_ids(domain)?;
             let mut lengths = Vec::new();
             data.dynamic_config().list_publishers(|p| {
-                lengths.push(p.max_slice_len);
+                if alive.contains(&p.node_id) {
+                    lengths.push(p.max_slice_len);
+                }
                 iceoryx2::prelude::CallbackProgression::Continue
             });
             Ok(lengths)

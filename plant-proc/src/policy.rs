@@ -64,8 +64,12 @@ pub enum Notice {
         seq: u64,
         /// How many so far.
         count: u64,
-        /// The inputs it had (the plant's, unless that is what was wrong).
+        /// The inputs its header claims (the plant's, unless that is what
+        /// was wrong).
         inputs: u32,
+        /// Whether it held that many values (a foreign publisher's command
+        /// may not; lockstep keeps no values of such a command).
+        whole: bool,
     },
     /// The command for tick `seq` starts a run of clamped ticks.
     Clamped {
@@ -166,7 +170,8 @@ impl TickPolicy {
             }
             Verdict::Reject => {
                 let count = stats.rejected();
-                notify(Notice::Rejected { seq: command.seq, count, inputs: command.inputs });
+                let whole = command.values.len() == command.inputs as usize;
+                notify(Notice::Rejected { seq: command.seq, count, inputs: command.inputs, whole });
                 return;
             }
         };

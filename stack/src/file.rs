@@ -249,17 +249,22 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, Failure> {
     let base = path.parent().unwrap_or(Path::new("."));
     resolve_paths(&mut table, |p| base.join(p));
     for set in sets {
+        // Its table alone, before and after: a wrong type or an unknown
+        // field that the set brings there is its fault, and shows before
+        // any missing field, which a later --set may give (the whole file
+        // would report another table's missing field first). One that the
+        // file already had is the file's, reported with its place below.
+        let name = set.trim_start().split(['.', '=']).next().unwrap_or_default().trim().to_owned();
+        let alone = |t: &toml::Table| -> Option<String> {
+            let section: toml::Table = t.get(&name).map(|v| (name.clone(), v.clone())).into_iter().collect();
+            typed(&section).err().filter(|e| !is_missing(e)).map(|e| e.message().trim_end().to_owned())
+        };
+        let before = alone(&table);
         apply(&mut table, set)?;
-        // Its table alone: a wrong type or an unknown field there is this
-        // set's fault (the file as written had none), and shows before any
-        // missing field, which a later --set may give. (The whole file
-        // would report another table's missing field first.)
-        let name = set.split(['.', '=']).next().unwrap_or_default();
-        let alone: toml::Table = table.get(name).map(|v| (name.to_owned(), v.clone())).into_iter().collect();
-        if let Err(e) = typed(&alone)
-            && !is_missing(&e)
+        if let Some(why) = alone(&table)
+            && before.is_none()
         {
-            return Err(Failure::input(format!("--set {set}: {}", e.message().trim_end())));
+            return Err(Failure::input(format!("--set {set}: {why}")));
         }
     }
     let merged = toml::to_string(&table).expect("a table serializes");

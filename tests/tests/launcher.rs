@@ -114,6 +114,17 @@ fn bad_stack_files_are_refused_with_the_line_and_column() {
         assert_eq!(code, Some(2), "{err}");
         assert!(err.contains(want) && err.trim_end().lines().count() == 1, "{set}: {err}");
     }
+    // A wrong type the file itself has is the file's, not a --set's, even
+    // when another table's missing field hid it from the first reading.
+    let typo = dir.join("typo.toml");
+    let text = good.replace("rate_hz = 1000\n", "").replace("[plant]\n", "[plant]\nwatchdog_ticks = \"20\"\n");
+    std::fs::write(&typo, text).expect("typo");
+    let (code, _, err) = pdp(&["check", &typo.display().to_string(), "--set", "plant.initial=[0.1,0]"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(!err.contains("--set") && err.starts_with(&format!("pdp-stack: {}", typo.display())), "{err}");
+    let (code, _, err) = pdp(&["check", &f, "--set", " run.rate_hz=-5"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--set  run.rate_hz=-5: invalid value: integer `-5`"), "{err}");
     let (code, _, err) = pdp(&["run", "no/such/stack.toml"]);
     assert_eq!(code, Some(2));
     assert!(err.starts_with("pdp-stack: no/such/stack.toml: cannot read the stack file"), "{err}");

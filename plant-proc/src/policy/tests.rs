@@ -88,9 +88,9 @@ fn rejections_trip_the_watchdog_and_clamps_are_announced_once_per_run() {
     assert_eq!(
         kinds,
         [
-            Notice::Rejected { seq: 0, count: 1, inputs: 1 },
+            Notice::Rejected { seq: 0, count: 1, inputs: 1, whole: true },
             Notice::Missed(0),
-            Notice::Rejected { seq: 1, count: 2, inputs: 1 },
+            Notice::Rejected { seq: 1, count: 2, inputs: 1, whole: true },
             Notice::Missed(1),
             Notice::Tripped(1),
             Notice::Clamped { seq: 2, count: 1 },
@@ -100,4 +100,18 @@ fn rejections_trip_the_watchdog_and_clamps_are_announced_once_per_run() {
     let o = h.stats.outcome(&["x".into()], &[0.0], [0.0, 1.0]);
     assert_eq!((o.rejected_commands, o.watchdog_trips, o.safe_ticks, o.clamped_commands), (2, 1, 1, 2));
     assert_eq!(h.policy.trace().expect("kept").state_counts(), [1, 1, 1]);
+}
+
+/// A command whose values are not as many as its header claims (a foreign
+/// publisher's, or one lockstep kept without its values) is rejected, and
+/// the notice says it was not whole.
+#[test]
+fn a_command_without_its_values_is_rejected_as_not_whole() {
+    let mut h = Harness::new(0);
+    let mut c = command(0, 1.0);
+    c.values.clear();
+    let notices = &mut h.notices;
+    h.policy.admit(&mut h.stats, 0, &c.view(), 10, 1, &mut |n| notices.push(n));
+    assert_eq!(h.close(0), []);
+    assert_eq!(h.notices[0], Notice::Rejected { seq: 0, count: 1, inputs: 1, whole: false });
 }

@@ -114,13 +114,15 @@ impl Announcer<'_> {
                 wire::say!("plant-proc: watchdog: on-time commands again: resuming at tick {k}");
                 (EventKind::WatchdogResume, k)
             }
-            Notice::Rejected { seq, count, inputs } => {
+            Notice::Rejected { seq, count, inputs, whole } => {
                 if count == 1 {
                     let m = self.policy.inputs;
-                    let why = if inputs as usize == m {
-                        "a value is not finite".to_owned()
-                    } else {
+                    let why = if inputs as usize != m {
                         format!("{inputs} inputs for a plant of {m}")
+                    } else if !whole {
+                        format!("its values are not the {m} its header claims")
+                    } else {
+                        "a value is not finite".to_owned()
                     };
                     wire::say!(
                         "plant-proc: rejected the command for tick {seq}: {why} (further rejections are counted, not printed)"
