@@ -5,6 +5,17 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// The bytes free to this user in the file system of `dir` (`/dev/shm`
+/// for iceoryx2's segments), if it can be asked.
+pub fn free_bytes(dir: &str) -> Option<u64> {
+    let path = std::ffi::CString::new(dir).ok()?;
+    // SAFETY: all-zero bytes are a valid statvfs, which the call fills in.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `path` is NUL-terminated and `st` is writable.
+    let rc = unsafe { libc::statvfs(path.as_ptr(), &mut st) };
+    (rc == 0).then(|| st.f_bavail as u64 * st.f_frsize as u64)
+}
+
 /// `CLOCK_MONOTONIC` now, ns: the time base of every hop timestamp (shared by
 /// all processes of the machine).
 pub fn monotonic_ns() -> u64 {

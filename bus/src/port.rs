@@ -62,6 +62,21 @@ pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events");
 
 /// The largest subscriber buffer any port may ask for (the recorder's).
 pub const MAX_BUFFER: usize = 1024;
+/// Subscribers of a topic, at most (noise or controller, the recorder, observers).
+const MAX_SUBSCRIBERS: usize = 4;
+/// Samples a subscriber may hold while it reads them.
+const MAX_BORROWED: usize = 2;
+/// Samples a publisher may hold while it writes them.
+const MAX_LOANED: usize = 2;
+
+/// The shared memory one outlet of messages of `values` values reserves
+/// (iceoryx2 preallocates a sample for every place one can be: each
+/// subscriber's buffer and borrowed samples, and the publisher's loans), in
+/// bytes; an outlet that grows reserves the next power of two as well.
+pub fn outlet_bytes<H: Header>(values: usize) -> usize {
+    let samples = MAX_SUBSCRIBERS * (MAX_BUFFER + MAX_BORROWED) + MAX_LOANED;
+    samples * (size_of::<H>() + values.max(1) * size_of::<f64>())
+}
 
 /// A topic's data service and its event service.
 type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortFactory<S>);
@@ -206,9 +221,9 @@ fn services<S: Service, H: Header>(
         .enable_safe_overflow(true)
         .history_size(0)
         .subscriber_max_buffer_size(MAX_BUFFER)
-        .subscriber_max_borrowed_samples(2)
+        .subscriber_max_borrowed_samples(MAX_BORROWED)
         .max_publishers(2)
-        .max_subscribers(4)
+        .max_subscribers(MAX_SUBSCRIBERS)
         .max_nodes(8)
         .open_or_create()
         .map_err(|e| BusError::new(topic.name, e))?;
@@ -251,7 +266,7 @@ fn outlet_ends<S: Service, H: Header>(
     let (data, events) = services(domain, node, topic)?;
     let publisher = data
         .publisher_builder()
-        .max_loaned_samples(2)
+        .max_loaned_samples(MAX_LOANED)
         .initial_max_slice_len(values.max(1))
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()

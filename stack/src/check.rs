@@ -76,6 +76,7 @@ pub fn check(file: Loaded) -> Result<Stack, Failure> {
             format!("{} values for the {} coordinates of {}", s.plant.initial.len(), plant.dof(), plant_path.display());
         return Err(at("plant.initial", why));
     }
+    check_shared_memory(plant.dof(), plant.inputs()).map_err(|why| at("plant.file", why))?;
     let controller = ControllerFile::load(&s.controller.file)?;
     controller.check_fits(&s.controller.file, plant.dof(), plant.inputs())?;
     let law = ControlLaw::new(&controller, f64::from(s.run.rate_hz), DelayRounding::Refuse).map_err(|e| {
@@ -252,4 +253,27 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
         processes.push(with(Role::Recorder, recorder));
     }
     processes
+}
+
+/// Refuses a plant whose samples would not fit in `/dev/shm`: the
+/// measurement's and the sensor's outlets (the sensor's grows to the next
+/// power of two), the command's, and 8 MiB for the connections and events
+/// (measured: about 1 MiB a connection). Samples are sized by the plant, so
+/// a large one fills a small `/dev/shm` (a container's 64 MiB) only at
+/// start; this says so before anything starts.
+fn check_shared_memory(dof: usize, inputs: usize) -> Result<(), String> {
+    use bus::message::{CommandHeader, StateHeader};
+    use bus::port::outlet_bytes;
+    let need = outlet_bytes::<StateHeader>(2 * dof)
+        + outlet_bytes::<StateHeader>((2 * dof).next_power_of_two())
+        + outlet_bytes::<CommandHeader>(inputs)
+        + (8 << 20);
+    match bus::os::free_bytes("/dev/shm") {
+        Some(free) if (need as u64) > free => Err(format!(
+            "a plant of {dof} coordinates needs about {} MiB of shared memory for its samples, and /dev/shm has {} MiB free",
+            need >> 20,
+            free >> 20
+        )),
+        _ => Ok(()),
+    }
 }

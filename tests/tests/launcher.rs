@@ -380,3 +380,39 @@ fn the_placement_command_agrees_with_the_stacks_placement() {
     assert_eq!(code, Some(2));
     assert_eq!(err.trim_end(), "pdp-stack: placement.preset: \"spread\": use one of none, one, split");
 }
+
+/// Samples are sized by the plant, so a large plant can need more shared
+/// memory than `/dev/shm` has (a container's is often 64 MiB): `check`
+/// says so before anything starts. Here in a mount namespace of its own
+/// with a 16 MiB `/dev/shm` (the 100-DOF chain needs about 22 MiB; 24 MiB
+/// runs it); skipped, saying why, where namespaces are not allowed.
+#[test]
+fn a_plant_too_large_for_dev_shm_is_refused_before_anything_starts() {
+    let check = |size: &str, stack: &str| {
+        let script =
+            format!("mount -t tmpfs -o size={size} tmpfs /dev/shm && exec \"$0\" check {stack}", stack = stack);
+        std::process::Command::new("unshare")
+            .args(["--mount", "sh", "-c", &script])
+            .arg(stack_tests::stack::bin_dir().join("pdp-stack"))
+            .current_dir(root())
+            .output()
+    };
+    match check("1m", "stacks/cart-pdp.toml") {
+        Ok(out) if out.status.code() == Some(2) => {}
+        Ok(out) => {
+            let why = String::from_utf8_lossy(&out.stderr);
+            println!("skipped: a private /dev/shm needs a mount namespace (unshare --mount: {})", why.trim());
+            return;
+        }
+        Err(e) => return println!("skipped: unshare: {e}"),
+    }
+    let out = check("16m", "stacks/chain-100-lqr.toml").expect("unshare");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(
+        err.trim_end(),
+        "pdp-stack: stacks/chain-100-lqr.toml: plant.file: a plant of 100 coordinates needs about 22 MiB of shared memory for its samples, and /dev/shm has 16 MiB free"
+    );
+    let out = check("24m", "stacks/chain-100-lqr.toml").expect("unshare");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
