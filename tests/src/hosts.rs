@@ -1,6 +1,6 @@
 //! Hosts on one machine, for the tests of a stack across hosts (issue 18,
 //! its item 6): each host a network and a mount namespace of its own, held
-//! open by a sleeping process, with private `/dev/shm` and `/tmp/iceoryx2`
+//! open by a waiting shell, with private `/dev/shm` and `/tmp/iceoryx2`
 //! (iceoryx2 needs both private) and its loopback up; two hosts can be
 //! joined by a veth pair. Programs run inside through `nsenter`. Dropping a
 //! host kills its holder, and the namespaces, the mounts and the veth end
@@ -15,14 +15,16 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// One host.
 pub struct Host {
     holder: Child,
-    /// The PID of the sleeping process that holds the namespaces.
+    /// The PID of the shell inside that holds the namespaces.
     pid: i32,
 }
 
-/// Mounts the private folders, brings loopback up, says the PID, sleeps.
+/// Mounts the private folders, brings loopback up, says the PID, and waits
+/// for its input to end: the test's end, however it ends (the test holds
+/// the pipe; a test killed mid-run leaves no host behind).
 const SETUP: &str = "mount --make-rprivate / && mount -t tmpfs -o size=256m tmpfs /dev/shm && \
     mkdir -p /tmp/iceoryx2 && mount -t tmpfs tmpfs /tmp/iceoryx2 && ip link set lo up && \
-    echo $$ && exec sleep 3600";
+    echo $$ && read -r _";
 
 impl Host {
     /// A new host, or why this machine cannot make one (no permission for
@@ -30,6 +32,7 @@ impl Host {
     pub fn new() -> Result<Self, String> {
         let mut holder = Command::new("unshare")
             .args(["--net", "--mount", "--fork", "sh", "-c", SETUP])
+            .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
