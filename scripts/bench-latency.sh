@@ -48,8 +48,6 @@ done
 case "$rates" in ""|*[!0-9,]*|,*|*,|*,,*) die "--rates $rates: whole rates in Hz, comma-separated";; esac
 case "$repeats" in ""|*[!0-9]*|0) die "--repeats $repeats: a whole number >= 1";; esac
 awk -v d="$duration" 'BEGIN { exit !(d + 0 > 0) }' || die "--duration $duration: must be a positive number of seconds"
-why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why"
-IFS=, read -ra wake_list <<< "$wakes"
 wall_place=${placement:-$DEFAULT_WALL_PLACEMENT} lockstep_place=${placement:-$DEFAULT_LOCKSTEP_PLACEMENT}
 
 if [ -z "${PDP_BIN:-}" ]; then
@@ -57,6 +55,8 @@ if [ -z "${PDP_BIN:-}" ]; then
     PDP_BIN=$BIN
 fi
 why=$(placement_error "${placement:-none}"); [ -z "$why" ] || die "$why" # pdp-stack knows the presets
+why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why" # and the wake paths
+IFS=, read -ra wake_list <<< "$wakes"
 mkdir -p "$out"
 rm -f "$out"/*.json "$out"/*.log "$out"/*.rrd
 

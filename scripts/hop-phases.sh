@@ -32,13 +32,13 @@ while [ $# -gt 0 ]; do
 done
 case "$rate" in ""|*[!0-9]*|0) die "--rate $rate: a whole rate in Hz";; esac
 case "$repeats" in ""|*[!0-9]*|0) die "--repeats $repeats: a whole number >= 1";; esac
-why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why"
-IFS=, read -ra wake_list <<< "$wakes"
 if [ -z "${PDP_BIN:-}" ]; then
     build_stack >/dev/null 2>&1 || build_stack
     PDP_BIN=$BIN
 fi
 why=$(placement_error "$placement"); [ -z "$why" ] || die "$why" # pdp-stack knows the presets
+why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why" # and the wake paths
+IFS=, read -ra wake_list <<< "$wakes"
 mkdir -p "$out"
 rm -f "$out"/*.log
 clock=$(placement_cpu "$placement" clock) relay=$(placement_cpu "$placement" relay)

@@ -8,7 +8,8 @@
 
 use std::time::{Duration, Instant};
 
-use super::port::{COMMAND, MEASUREMENT, SENSOR};
+use super::message::Header;
+use super::port::{COMMAND, MEASUREMENT, SENSOR, Topic};
 use super::{Bus, BusError, os};
 
 /// Who must be connected before the first tick.
@@ -71,6 +72,33 @@ pub fn await_stack(bus: &Bus, expected: Expected, timeout: Duration) -> Result<(
                     "after {:.1} s still waiting for {} in domain {:?}",
                     timeout.as_secs_f64(),
                     missing.join(", "),
+                    bus.domain().name()
+                ),
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Waits (polling every 2 ms: start-up only) until a live process publishes
+/// on `topic`, and returns the message length it was made for: how
+/// noise-proc, which reads no plant file, sizes its sensor outlet from the
+/// plant's measurement. Fails after `timeout` or on SIGINT/SIGTERM.
+pub fn await_length<H: Header>(bus: &Bus, topic: Topic<H>, timeout: Duration) -> Result<usize, BusError> {
+    let start = Instant::now();
+    loop {
+        if let Some(len) = bus.publisher_lengths(topic)?.into_iter().max() {
+            return Ok(len);
+        }
+        if os::termination_requested() {
+            return Err(BusError::message("start-up", "interrupted while waiting for the plant"));
+        }
+        if start.elapsed() >= timeout {
+            return Err(BusError::message(
+                topic.name,
+                format!(
+                    "no publisher after {:.1} s (is plant-proc running in domain {:?}?)",
+                    timeout.as_secs_f64(),
                     bus.domain().name()
                 ),
             ));

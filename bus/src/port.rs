@@ -6,9 +6,13 @@
 //!
 //! Every topic carries a [`Header`] and a slice of `f64` values (iceoryx2's
 //! slice payloads with a user header): an outlet is created for a length
-//! (the plant's 2n, the controller's m) and grows, once, if a longer
-//! message comes (a power of two at a time), so the samples are sized by
-//! the plant and the loop does not allocate.
+//! (the plant's 2n, the controller's m; noise-proc's from the plant's
+//! outlet, [`super::handshake::await_length`]), so the samples are sized by
+//! the plant and the loop does not allocate. The segments are static:
+//! every subscriber maps them when it connects, so it can still read what
+//! a publisher sent just before it ended (a growing segment would be mapped
+//! at the first read, and lost if its publisher had gone by then: the
+//! recorder lost the plant's end-of-run event that way).
 
 use std::cell::Cell;
 use std::fmt::Debug;
@@ -25,8 +29,6 @@ use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::futex_event::FutexService;
-use iceoryx2::prelude::AllocationStrategy;
-
 use super::message::{CommandHeader, Header, Message, PlantEvent, StateHeader};
 use super::wake::WakePath;
 use super::{BusError, Domain, nodes, os};
@@ -72,7 +74,7 @@ const MAX_LOANED: usize = 2;
 /// The shared memory one outlet of messages of `values` values reserves
 /// (iceoryx2 preallocates a sample for every place one can be: each
 /// subscriber's buffer and borrowed samples, and the publisher's loans), in
-/// bytes; an outlet that grows reserves the next power of two as well.
+/// bytes.
 pub fn outlet_bytes<H: Header>(values: usize) -> usize {
     let samples = MAX_SUBSCRIBERS * (MAX_BUFFER + MAX_BORROWED) + MAX_LOANED;
     samples * (size_of::<H>() + values.max(1) * size_of::<f64>())
@@ -139,8 +141,8 @@ impl Bus {
         &self.domain
     }
 
-    /// The publishing end of `topic`, for messages of `values` values (a
-    /// longer one grows the outlet's shared memory, once).
+    /// The publishing end of `topic`, for messages of up to `values` values
+    /// (a longer one is refused).
     pub fn outlet<H: Header>(&self, topic: Topic<H>, values: usize) -> Result<Outlet<H>, BusError> {
         let ends = match &self.node {
             AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic, values)?),
@@ -268,7 +270,6 @@ fn outlet_ends<S: Service, H: Header>(
         .publisher_builder()
         .max_loaned_samples(MAX_LOANED)
         .initial_max_slice_len(values.max(1))
-        .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
         .map_err(|e| BusError::new(topic.name, e))?;
     let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use bus::args::{BusArgs, seconds};
+use bus::handshake::await_length;
 use bus::port::{MEASUREMENT, SENSOR};
 use bus::relay::{closing_line, relay};
 use bus::{Bus, nodes, os};
@@ -60,9 +61,9 @@ fn run(args: &Args) -> Result<(), Failure> {
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::NOISE).map_err(Failure::failed)?;
     let input = bus.inlet(MEASUREMENT, 16).map_err(Failure::failed)?;
-    // Sized by the first sample (noise-proc reads no plant file): the
-    // outlet grows to the plant's size once, at tick 0.
-    let output = bus.outlet(SENSOR, 0).map_err(Failure::failed)?;
+    // Sized as the plant's measurement (noise-proc reads no plant file).
+    let values = await_length(&bus, MEASUREMENT, silence.startup).map_err(Failure::failed)?;
+    let output = bus.outlet(SENSOR, values).map_err(Failure::failed)?;
     let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |measurement, sensor| {
         noise.apply(measurement, sensor);
         sensor.stamps.noise_publish_ns = os::monotonic_ns();

@@ -81,6 +81,23 @@ fn a_streamed_recording_without_footer_holds_the_same() {
     check_recording("stream");
 }
 
+/// The plant's last event is published just before the plant ends, and the
+/// recorder reads it a drain later: it must still be there (a segment
+/// mapped at the first read, as iceoryx2's growing ones are, was gone by
+/// then in about one run of six, and the recorder failed with "gone without
+/// announcing the end of the run"). In lockstep the end-of-run event is the
+/// run's only one, so short runs, several, show it.
+#[test]
+fn the_recorder_gets_the_end_of_run_event_after_the_plant_has_gone() {
+    for i in 0..8 {
+        let run = launch(&dip(0.2), "lockstep", &["output.record=save:{dir}/run.rrd", "output.window_start_s=0.1"]);
+        let done = run.finish(false);
+        let err = done.stderr();
+        assert!(done.output.status.success(), "run {i}: {err}");
+        assert!(err.contains("200 commands (0 missing), 1 events"), "run {i}: {err}");
+    }
+}
+
 /// A lockstep run recorded through `output.record = "SINK:FILE"`, decoded.
 fn check_recording(sink: &str) {
     let s = dip(3.0);

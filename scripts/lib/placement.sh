@@ -9,14 +9,14 @@
 DEFAULT_WALL_PLACEMENT=one
 DEFAULT_LOCKSTEP_PLACEMENT=one
 
-# The wake paths (bus::wake), and why a comma-separated LIST of them
-# is not one (nothing if it is).
-WAKE_PATHS="futex fd-poll timed-wait"
+# wake_paths_error LIST: why a comma-separated LIST of wake paths
+# (bus::wake) is not one (nothing if it is); pdp-stack knows the names.
 wake_paths_error() {
-    local w
+    local w why
     [ -n "$1" ] || { echo "--wake-paths: name at least one"; return 0; }
     for w in ${1//,/ }; do
-        case " $WAKE_PATHS " in *" $w "*) ;; *) echo "--wake-paths $1: $w is not one of ${WAKE_PATHS// /, }"; return 0;; esac
+        why=$("$PDP_BIN/pdp-stack" check stacks/latency.toml --set "placement.wake_path=$w" 2>&1 >/dev/null) ||
+            { echo "--wake-paths $1: ${why#*placement.wake_path: }"; return 0; }
     done
 }
 

@@ -256,8 +256,7 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
 }
 
 /// Refuses a plant whose samples would not fit in `/dev/shm`: the
-/// measurement's and the sensor's outlets (the sensor's grows to the next
-/// power of two), the command's, and 8 MiB for the connections and events
+/// measurement's and the sensor's outlets, the command's, and 8 MiB for the connections and events
 /// (measured: about 1 MiB a connection). Samples are sized by the plant, so
 /// a large one fills a small `/dev/shm` (a container's 64 MiB) only at
 /// start; this says so before anything starts.
@@ -265,7 +264,7 @@ fn check_shared_memory(dof: usize, inputs: usize) -> Result<(), String> {
     use bus::message::{CommandHeader, StateHeader};
     use bus::port::outlet_bytes;
     let need = outlet_bytes::<StateHeader>(2 * dof)
-        + outlet_bytes::<StateHeader>((2 * dof).next_power_of_two())
+        + outlet_bytes::<StateHeader>(2 * dof)
         + outlet_bytes::<CommandHeader>(inputs)
         + (8 << 20);
     match bus::os::free_bytes("/dev/shm") {

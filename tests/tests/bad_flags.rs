@@ -123,7 +123,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         (
             "bench-latency.sh",
             vec!["--wake-paths", "futex,poll"],
-            "bench-latency: --wake-paths futex,poll: poll is not one of",
+            "bench-latency: --wake-paths futex,poll: \"poll\": use one of futex, fd-poll, timed-wait",
         ),
     ] {
         refused(script, &args, want, "");

@@ -384,7 +384,7 @@ fn the_placement_command_agrees_with_the_stacks_placement() {
 /// Samples are sized by the plant, so a large plant can need more shared
 /// memory than `/dev/shm` has (a container's is often 64 MiB): `check`
 /// says so before anything starts. Here in a mount namespace of its own
-/// with a 16 MiB `/dev/shm` (the 100-DOF chain needs about 22 MiB; 24 MiB
+/// with a 16 MiB `/dev/shm` (the 100-DOF chain needs about 21 MiB; 24 MiB
 /// runs it); skipped, saying why, where namespaces are not allowed.
 #[test]
 fn a_plant_too_large_for_dev_shm_is_refused_before_anything_starts() {
@@ -411,7 +411,7 @@ fn a_plant_too_large_for_dev_shm_is_refused_before_anything_starts() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(
         err.trim_end(),
-        "pdp-stack: stacks/chain-100-lqr.toml: plant.file: a plant of 100 coordinates needs about 22 MiB of shared memory for its samples, and /dev/shm has 16 MiB free"
+        "pdp-stack: stacks/chain-100-lqr.toml: plant.file: a plant of 100 coordinates needs about 21 MiB of shared memory for its samples, and /dev/shm has 16 MiB free"
     );
     let out = check("24m", "stacks/chain-100-lqr.toml").expect("unshare");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
