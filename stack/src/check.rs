@@ -263,10 +263,8 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
 fn check_shared_memory(dof: usize, inputs: usize) -> Result<(), String> {
     use bus::message::{CommandHeader, StateHeader};
     use bus::port::outlet_bytes;
-    let need = outlet_bytes::<StateHeader>(2 * dof)
-        + outlet_bytes::<StateHeader>(2 * dof)
-        + outlet_bytes::<CommandHeader>(inputs)
-        + (8 << 20);
+    // The measurement's and the sensor's outlets are alike.
+    let need = 2 * outlet_bytes::<StateHeader>(2 * dof) + outlet_bytes::<CommandHeader>(inputs) + (8 << 20);
     match bus::os::free_bytes("/dev/shm") {
         Some(free) if (need as u64) > free => Err(format!(
             "a plant of {dof} coordinates needs about {} MiB of shared memory for its samples, and /dev/shm has {} MiB free",
