@@ -438,3 +438,17 @@ impl<H: Header> Inlet<H> {
         .map_err(|e| BusError::message(name, e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// docs/stack.md's 4106 samples per outlet; the 100-DOF chain's
+    /// measurement outlet is then 6.77 MB (its segment file measured 6.98 MB:
+    /// iceoryx2's own chunk headers on top).
+    #[test]
+    fn an_outlet_reserves_4106_samples() {
+        assert_eq!(outlet_bytes::<StateHeader>(200), 4106 * 1648);
+        assert_eq!(outlet_bytes::<PlantEvent>(0), outlet_bytes::<PlantEvent>(1), "at least one value's room");
+    }
+}
