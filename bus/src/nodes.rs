@@ -70,3 +70,6 @@ pub const NOISE: &str = "noise-proc";
 pub const CONTROLLER: &str = "controller-proc";
 /// The node name of the recorder.
 pub const RECORDER: &str = "recorder";
+/// The node name of a bridge to another host (on the controller's host,
+/// the clock master's stand-in).
+pub const BRIDGE: &str = "pdp-bridge";

@@ -43,6 +43,11 @@ struct Args {
     /// tick N on, send NaN for every input.
     #[arg(long, value_name = "N")]
     fault_nan_from: Option<u64>,
+    /// The process whose presence means the clock runs: plant-proc on its
+    /// own host; on a host of its own, the bridge to the plant's
+    /// (`pdp-bridge`).
+    #[arg(long, default_value = nodes::PLANT, value_name = "NODE")]
+    clock: String,
     #[command(flatten)]
     bus: BusArgs,
 }
@@ -70,7 +75,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let output = bus.outlet(COMMAND, controller.inputs()).map_err(Failure::failed)?;
     let mut controller = controller;
     let mut foreign = false;
-    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |sample, command| {
+    let relayed = relay((&bus, &args.clock), &input, &output, silence, |sample, command| {
         if !sample.is_of(controller.dof()) && !std::mem::replace(&mut foreign, true) {
             wire::say!(
                 "controller-proc: tick {}: a sample of {} coordinates ({} values) for a controller of {}: not answered (is plant-proc running another plant file? further ones are dropped silently)",

@@ -32,6 +32,33 @@ pub struct StackFile {
     /// CPUs, priority and wake path.
     #[serde(default)]
     pub placement: PlacementSection,
+    /// The plant's and the controller's hosts, for a stack across two
+    /// computers (none: one host runs it all).
+    pub hosts: Option<HostsSection>,
+}
+
+/// `[hosts]`: where each side of the loop runs. The plant's host runs
+/// plant-proc, noise-proc (the noise belongs to the sensor) and the
+/// recorder; the controller's host runs controller-proc; a bridge on each
+/// (`pdp-bridge`) carries the sensor samples and the commands over TCP.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HostsSection {
+    /// The plant's host: a name or an address that resolves.
+    pub plant: String,
+    /// The controller's host.
+    pub controller: String,
+    /// The TCP port each bridge listens on.
+    #[serde(default = "default_port")]
+    pub port: u16,
+    /// Extra one-way delay each bridge adds to what it receives, us (a
+    /// slower network, for studies; default 0).
+    #[serde(default)]
+    pub added_delay_us: u64,
+}
+
+fn default_port() -> u16 {
+    7447
 }
 
 /// `[run]`.
@@ -320,7 +347,7 @@ fn located(path: &Path, text: &str, e: &toml::de::Error) -> Failure {
 
 /// The fields whose value is text: `--set` takes `placement.cpus=0` or
 /// `run.label=1` as the string, not as a number.
-const TEXT_FIELDS: [&str; 20] = [
+const TEXT_FIELDS: [&str; 22] = [
     "run.mode",
     "run.domain",
     "run.label",
@@ -341,6 +368,8 @@ const TEXT_FIELDS: [&str; 20] = [
     "placement.controller",
     "placement.recorder",
     "placement.wake_path",
+    "hosts.plant",
+    "hosts.controller",
 ];
 
 /// `--set key.path=value`: a text field takes the value as it is; any other

@@ -67,7 +67,28 @@ pub fn services(stack: &Stack) -> Vec<Service> {
             to: vec![Role::Recorder],
         });
     }
-    list
+    on_this_host(stack, list)
+}
+
+/// On one host of a stack across two, the services as this host sees
+/// them: the other host's processes are its bridge; a service between two
+/// of them is not here at all.
+fn on_this_host(stack: &Stack, list: Vec<Service>) -> Vec<Service> {
+    if stack.process(Role::Bridge).is_none() {
+        return list;
+    }
+    let here = |r: &Role| stack.process(*r).is_some();
+    let local = |r: Role| if here(&r) { r } else { Role::Bridge };
+    list.into_iter()
+        .filter(|v| here(&v.from) || v.to.iter().any(here))
+        .map(|mut v| {
+            let from = local(v.from);
+            v.to = v.to.iter().copied().filter(|r| here(r) || from != Role::Bridge).map(local).collect();
+            v.to.dedup();
+            Service { from, ..v }
+        })
+        .filter(|v| !v.to.is_empty())
+        .collect()
 }
 
 /// A process's line: its program, CPUs and what it runs.
@@ -99,6 +120,16 @@ fn describe(stack: &Stack, role: Role) -> String {
             s.noise.position_power, s.noise.velocity_power, s.noise.seed
         ),
         Role::Recorder => s.output.record.clone().unwrap_or_default(),
+        Role::Bridge => {
+            let arg = |flag: &str| process.args.iter().find_map(|a| a.strip_prefix(flag)).unwrap_or("-");
+            let connect = process.args.iter().find_map(|a| a.strip_prefix("--connect="));
+            format!(
+                "{} side: listens on {}{}",
+                arg("--side="),
+                arg("--listen="),
+                connect.map_or(String::new(), |c| format!(", connects to {c}"))
+            )
+        }
     };
     format!("{:<16} {:<10} {what}", role.program(), cpu(&process.args))
 }

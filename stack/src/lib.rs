@@ -16,6 +16,7 @@
 pub mod check;
 pub mod file;
 pub mod graph;
+pub mod hosts;
 mod os;
 pub mod placement;
 pub mod ps;

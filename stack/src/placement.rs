@@ -25,6 +25,9 @@ pub enum Role {
     Noise,
     /// The recorder.
     Recorder,
+    /// The bridge to the other host (`pdp-bridge`), on each host of a stack
+    /// across two: with the loop, as a hop of it.
+    Bridge,
 }
 
 impl Role {
@@ -35,6 +38,7 @@ impl Role {
             Self::Controller => "controller-proc",
             Self::Noise => "noise-proc",
             Self::Recorder => "recorder",
+            Self::Bridge => "pdp-bridge",
         }
     }
 
@@ -45,6 +49,7 @@ impl Role {
             Self::Controller => "controller",
             Self::Noise => "noise",
             Self::Recorder => "recorder",
+            Self::Bridge => "bridge",
         }
     }
 }
@@ -55,7 +60,7 @@ pub const PRESETS: [&str; 3] = ["none", "one", "split"];
 /// The CPU list of each role.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Placement {
-    cpus: [Option<String>; 4],
+    cpus: [Option<String>; 5],
 }
 
 impl Placement {
@@ -90,8 +95,9 @@ impl Placement {
             checked("placement.controller", &p.controller)?,
             checked("placement.noise", &p.noise)?,
             checked("placement.recorder", &p.recorder)?,
+            None,
         ];
-        let roles = [Role::Plant, Role::Controller, Role::Noise, Role::Recorder];
+        let roles = [Role::Plant, Role::Controller, Role::Noise, Role::Recorder, Role::Bridge];
         let cpus = std::array::from_fn(|i| own[i].clone().or_else(|| all.clone()).or_else(|| preset_cpu(roles[i])));
         Ok(Self { cpus })
     }

@@ -32,7 +32,7 @@ use crate::placement::Role;
 /// its file); whatever is left after the last is killed.
 const STOP_STAGES: [(&[Role], Duration); 3] = [
     (&[Role::Plant], Duration::from_secs(3)),
-    (&[Role::Controller, Role::Noise], Duration::from_secs(3)),
+    (&[Role::Controller, Role::Noise, Role::Bridge], Duration::from_secs(3)),
     (&[Role::Recorder], Duration::from_secs(10)),
 ];
 
@@ -129,7 +129,7 @@ fn make_domain_clean(stack: &Stack) -> Result<(), Failure> {
         return Ok(());
     }
     let members = nodes::members(domain).map_err(Failure::failed)?;
-    let programs = [nodes::PLANT, nodes::NOISE, nodes::CONTROLLER, nodes::RECORDER];
+    let programs = [nodes::PLANT, nodes::NOISE, nodes::CONTROLLER, nodes::RECORDER, nodes::BRIDGE];
     let stack_member = |m: &&nodes::Member| m.alive && programs.contains(&m.name.as_str());
     let in_use: Vec<String> = members.iter().filter(stack_member).map(ToString::to_string).collect();
     if !in_use.is_empty() {
@@ -181,21 +181,31 @@ impl Supervisor<'_> {
         Ok(pid)
     }
 
-    /// The ordered start: the plant, then (once it has joined the domain)
-    /// the others.
+    /// The process whose presence means the clock runs: plant-proc, or on
+    /// the controller's host of a stack across two, the bridge.
+    fn clock(&self) -> Role {
+        self.stack.processes[0].role
+    }
+
+    /// The ordered start: the clock (the plant), then, once it has joined
+    /// the domain, the others.
     fn start(&mut self, signals: &Signals) -> Result<(), Failure> {
-        self.spawn(Role::Plant)?;
+        let clock = self.clock();
+        self.spawn(clock)?;
         let since = Instant::now();
         // Start-up only: a bounded wait, 2 ms at a time, that also sees the
-        // plant end and a Ctrl-C.
-        while self.running(Role::Plant).is_some() && !nodes::is_alive(&self.stack.domain, nodes::PLANT).unwrap_or(false)
-        {
+        // clock end and a Ctrl-C.
+        while self.running(clock).is_some() && !nodes::is_alive(&self.stack.domain, clock.program()).unwrap_or(false) {
             if since.elapsed() > READY_TIMEOUT {
-                say!("pdp-stack: plant-proc did not join domain {:?} in {READY_TIMEOUT:?}", self.stack.domain.name());
+                say!(
+                    "pdp-stack: {} did not join domain {:?} in {READY_TIMEOUT:?}",
+                    clock.program(),
+                    self.stack.domain.name()
+                );
                 self.begin_stop();
                 break;
             }
-            let fd = self.slots[&Role::Plant].child.as_ref().map(|(_, fd)| fd.as_fd()).expect("started");
+            let fd = self.slots[&clock].child.as_ref().map(|(_, fd)| fd.as_fd()).expect("started");
             let ready = os::poll(&[signals.as_fd(), fd], Some(Duration::from_millis(2)))
                 .map_err(|e| Failure::failed(format!("poll: {e}")))?;
             if ready[0] {
@@ -205,17 +215,14 @@ impl Supervisor<'_> {
                 break;
             }
         }
-        let mut started = vec![format!("plant {}", self.pid(Role::Plant))];
-        if self.stop.is_none() && !self.interrupted && self.running(Role::Plant).is_some() {
-            let others: Vec<Role> = [Role::Controller, Role::Noise, Role::Recorder]
-                .into_iter()
-                .filter(|r| self.slots.contains_key(r))
-                .collect();
+        let mut started = vec![format!("{} {}", clock.name(), self.pid(clock))];
+        if self.stop.is_none() && !self.interrupted && self.running(clock).is_some() {
+            let others: Vec<Role> = self.stack.processes.iter().skip(1).map(|p| p.role).collect();
             for role in others {
                 match self.spawn(role) {
                     Ok(pid) => started.push(format!("{} {pid}", role.name())),
                     Err(e) => {
-                        // The plant runs: stop it in order rather than leave it.
+                        // The clock runs: stop it in order rather than leave it.
                         say!("pdp-stack: {e}: stopping the set");
                         self.status = 1;
                         self.begin_stop();
@@ -313,7 +320,7 @@ impl Supervisor<'_> {
             && !self.interrupted
             && listed
             && slot.restarts < s.max_restarts
-            && self.running(Role::Plant).is_some()
+            && self.running(self.clock()).is_some()
     }
 
     fn on_exit(&mut self, role: Role, code: i32) {
@@ -335,14 +342,14 @@ impl Supervisor<'_> {
         } else if code != 0 && self.status == 0 {
             self.status = code;
             say!("pdp-stack: {} failed (status {code}): stopping the set", role.name());
-            if role == Role::Plant || self.stop.is_some() {
+            if role == self.clock() || self.stop.is_some() {
                 self.begin_stop();
             } else {
                 // A dead peer: the plant's watchdog reaches its safe state first.
                 self.stop_at.get_or_insert(Instant::now() + self.stack.grace());
             }
         }
-        if role == Role::Plant {
+        if role == self.clock() {
             // Nothing to restart into a run that has ended; the others end
             // after the last sample (or their silence limit), else are stopped.
             self.cancel_restarts();
@@ -359,7 +366,7 @@ impl Supervisor<'_> {
         }
         let due: Vec<Role> =
             self.slots.iter().filter(|(_, s)| s.restart_at.is_some_and(|t| t <= now)).map(|(r, _)| *r).collect();
-        if !due.is_empty() && (self.stop_at.is_some() || self.running(Role::Plant).is_none()) {
+        if !due.is_empty() && (self.stop_at.is_some() || self.running(self.clock()).is_none()) {
             // A stop is due, or the run has ended: nothing to restart into.
             self.cancel_restarts();
         }

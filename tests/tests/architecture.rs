@@ -21,6 +21,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("controller-proc", &["wire", "bus"]),
     ("recorder", &["wire", "models", "bus"]),
     ("pdp-stack", &["wire", "bus"]),
+    ("bridge", &["wire", "bus"]),
     ("bench", &["wire", "bus", "models", "designer", "plot", "plant-proc"]),
     ("stack-tests", &["wire", "bus", "models", "designer", "plant-proc", "noise-proc", "controller-proc"]),
 ];
@@ -31,10 +32,13 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ("plot", &["iceoryx2", "rerun"]),
     ("models", &["iceoryx2", "rerun"]),
     ("designer", &["iceoryx2", "rerun"]),
-    ("bus", &["rerun"]),
-    ("plant-proc", &["rerun"]),
-    ("noise-proc", &["rerun"]),
-    ("controller-proc", &["rerun"]),
+    ("bus", &["rerun", "zenoh"]),
+    ("plant-proc", &["rerun", "zenoh"]),
+    ("noise-proc", &["rerun", "zenoh"]),
+    ("controller-proc", &["rerun", "zenoh"]),
+    ("pdp-stack", &["rerun", "zenoh"]),
+    ("recorder", &["zenoh"]),
+    ("bridge", &["rerun"]),
 ];
 
 /// The resolved graph: package name -> names of its normal dependencies.
@@ -119,6 +123,7 @@ fn pure_crates_never_reach_iceoryx2_or_rerun() {
     // The check sees the real graph: the recorder does reach rerun.
     assert!(under(&deps, "recorder").contains("rerun"));
     assert!(under(&deps, "bus").contains("iceoryx2"));
+    assert!(under(&deps, "bridge").contains("zenoh"));
 }
 
 /// Every Rust file of the workspace (not `target/`), with its text.

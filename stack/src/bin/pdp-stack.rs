@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use pdp_stack::check::{Stack, check};
 use pdp_stack::file::{PlacementSection, load};
+use pdp_stack::hosts::{self, Host};
 use pdp_stack::placement::{Placement, Role};
 use pdp_stack::{graph, ps, supervise};
 use wire::cli::{Failure, finish};
@@ -28,6 +29,10 @@ struct Source {
     /// `plant.initial=[0.1,0]`, `placement.cpus=0` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// A stack across two hosts (`[hosts]`): the side this computer runs,
+    /// `plant` or `controller`.
+    #[arg(long, value_name = "SIDE")]
+    host: Option<String>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -57,6 +62,9 @@ enum Action {
         /// Override fields, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Check one side of a stack across two hosts (default: both).
+        #[arg(long, value_name = "SIDE")]
+        host: Option<String>,
     },
     /// Print a stack's processes and the services between them.
     Graph {
@@ -93,8 +101,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn checked(file: &Path, sets: &[String]) -> Result<Stack, Failure> {
-    check(load(file, sets)?)
+/// The stack of `file`, as the computer of `host` runs it.
+fn checked(file: &Path, sets: &[String], host: Option<&str>) -> Result<Stack, Failure> {
+    let stack = check(load(file, sets)?)?;
+    hosts::on_host(stack, host.map(Host::parse).transpose()?)
 }
 
 fn act(action: Action) -> Result<i32, Failure> {
@@ -106,15 +116,23 @@ fn act(action: Action) -> Result<i32, Failure> {
             let mut sets = source.sets;
             sets.extend(summary.map(|s| format!("output.summary={}", s.display())));
             sets.extend(record.map(|r| format!("output.record={r}")));
-            let stack = checked(&source.file, &sets)?;
+            let stack = checked(&source.file, &sets, source.host.as_deref())?;
             supervise::run(&stack, &bin_dir(bin)?, &signals)
         }
-        Action::Check { files, sets } => {
+        Action::Check { files, sets, host } => {
             for file in &files {
-                let stack = checked(file, &sets)?;
+                let mut stack = check(load(file, &sets)?)?;
+                let mut across = String::new();
+                match (&stack.file.stack.hosts, &host) {
+                    (Some(h), None) => {
+                        let (plant, controller) = hosts::addresses(&file.display().to_string(), h)?;
+                        across = format!("; across hosts: plant {plant}, controller {controller}");
+                    }
+                    _ => stack = hosts::on_host(stack, host.as_deref().map(Host::parse).transpose()?)?,
+                }
                 let s = &stack.file.stack;
                 println!(
-                    "{}: ok: {} processes in domain {}, {} at {} Hz for {} s; plant {} coordinates, {}; controller {}",
+                    "{}: ok: {} processes in domain {}, {} at {} Hz for {} s; plant {} coordinates, {}; controller {}{}",
                     file.display(),
                     stack.processes.len(),
                     stack.domain.name(),
@@ -124,12 +142,13 @@ fn act(action: Action) -> Result<i32, Failure> {
                     stack.coordinates.len(),
                     graph::count(stack.inputs, "input"),
                     stack.taps.map_or("without delay line".to_owned(), |n| format!("with a {n}-tick delay line")),
+                    across,
                 );
             }
             Ok(0)
         }
         Action::Graph { source, dot } => {
-            let stack = checked(&source.file, &source.sets)?;
+            let stack = checked(&source.file, &source.sets, source.host.as_deref())?;
             print!("{}", if dot { graph::dot(&stack) } else { graph::text(&stack) });
             Ok(0)
         }
