@@ -1,10 +1,11 @@
 //! Who is where, in zenoh's key space: a domain's keys all start
 //! `pdp/DOMAIN/`, so two domains on one network never meet. Each side's
-//! bridge declares a liveliness token once its host is ready (the plant's:
-//! noise-proc publishes the sensor stream; the controller's:
-//! controller-proc publishes commands), naming the message length it
-//! carries and the fingerprint of its plant file; zenoh withdraws the token
-//! when the bridge ends or its host is lost.
+//! bridge declares a liveliness token as it starts (length 0: present) and
+//! another once its host is ready (the plant's: noise-proc publishes the
+//! sensor stream; the controller's: controller-proc publishes commands),
+//! naming the message length it carries; both carry the fingerprint of its
+//! plant file. zenoh withdraws the tokens when the bridge ends or its host
+//! is lost.
 
 /// The side of the loop a host carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -39,7 +40,8 @@ impl Side {
 pub struct Ready {
     /// Which.
     pub side: Side,
-    /// The length of the messages it sends: 2n (sensor) or m (command).
+    /// The length of the messages it sends: 2n (sensor) or m (command);
+    /// 0: present, not yet ready.
     pub values: usize,
     /// [`fingerprint`] of its plant file.
     pub fingerprint: u64,

@@ -77,6 +77,10 @@ pub fn run(plan: &Plan) -> Result<Report, Failure> {
         .history(true)
         .wait()
         .map_err(|e| Failure::failed(format!("zenoh liveliness: {e}")))?;
+    // Present at once, ready later: the other side refuses another plant
+    // file from the first token on, ready or not.
+    let present = Ready { side: plan.side, values: 0, fingerprint: ours }.key(&name);
+    let _present = declare(&session, present)?;
     let report = match plan.side {
         Side::Plant => plant_side(plan, &session, &tokens, ours)?,
         Side::Controller => controller_side(plan, &session, &tokens, ours, 2 * plant.dof())?,
@@ -243,6 +247,8 @@ fn await_ready(plan: &Plan, tokens: &Tokens, ours: u64) -> Result<Ready, Failure
                 plan.plant.display()
             )));
         }
-        return Ok(ready);
+        if ready.values > 0 {
+            return Ok(ready);
+        }
     }
 }

@@ -56,7 +56,7 @@ impl Host {
     }
 
     /// Runs `ip ARGS` inside the host.
-    fn ip(&self, args: &str) -> Result<(), String> {
+    pub fn ip(&self, args: &str) -> Result<(), String> {
         run(self.command("ip").args(args.split(' ')))
     }
 }
@@ -74,10 +74,21 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     if out.status.success() { Ok(()) } else { Err(format!("{cmd:?}: {}", String::from_utf8_lossy(&out.stderr).trim())) }
 }
 
-/// Joins `a` and `b` by a veth pair of a /30 network of their own; the two
-/// addresses, `a`'s first. The pair's names are unique in this process (and
-/// carry its PID), so tests may join hosts in parallel.
-pub fn join(a: &Host, b: &Host) -> Result<(Ipv4Addr, Ipv4Addr), String> {
+/// A veth pair between two hosts.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Joined {
+    /// The first host's address.
+    pub ip_a: Ipv4Addr,
+    /// The second host's.
+    pub ip_b: Ipv4Addr,
+    /// The first host's end of the pair (`ip link set DEV down` cuts the link).
+    pub dev_a: String,
+}
+
+/// Joins `a` and `b` by a veth pair of a /30 network of their own. The
+/// pair's names are unique in this process (and carry its PID), so tests
+/// may join hosts in parallel.
+pub fn join(a: &Host, b: &Host) -> Result<Joined, String> {
     static NEXT: AtomicU32 = AtomicU32::new(0);
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
     let tag = format!("{:x}{n}", std::process::id());
@@ -97,5 +108,5 @@ pub fn join(a: &Host, b: &Host) -> Result<(Ipv4Addr, Ipv4Addr), String> {
         host.ip(&format!("addr add {ip}/30 dev {end}"))?;
         host.ip(&format!("link set {end} up"))?;
     }
-    Ok((ip_a, ip_b))
+    Ok(Joined { ip_a, ip_b, dev_a: va })
 }

@@ -24,7 +24,8 @@ fn two_hosts_reach_each_other_and_keep_their_shared_memory_apart() {
         Ok(hosts) => hosts,
         Err(why) => return println!("skipped: hosts on one machine need network namespaces ({why})"),
     };
-    let (ip_a, ip_b) = join(&a, &b).expect("a veth pair between the hosts");
+    let link = join(&a, &b).expect("a veth pair between the hosts");
+    let (ip_a, ip_b) = (link.ip_a, link.ip_b);
 
     // b echoes what a sends it, over the veth pair.
     let server = format!(

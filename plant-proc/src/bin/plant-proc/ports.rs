@@ -60,8 +60,15 @@ impl Ports {
     pub fn missing_peers(&self) -> String {
         let Ok(members) = nodes::members(self.bus.domain()) else { return String::new() };
         let mut clause = String::new();
+        let bridge = members.iter().find(|m| m.alive && m.name == nodes::BRIDGE);
         for name in [nodes::NOISE, nodes::CONTROLLER] {
-            if !members.iter().any(|m| m.alive && m.name == name) {
+            if let Some(bridge) = bridge.filter(|_| name == nodes::CONTROLLER) {
+                // A stack across hosts: the controller is the other host's.
+                clause += &format!(
+                    "; {name} runs on the controller's host, behind {} (pid {}, alive): the link or that host is silent",
+                    bridge.name, bridge.pid
+                );
+            } else if !members.iter().any(|m| m.alive && m.name == name) {
                 let dead: Vec<String> =
                     members.iter().filter(|m| m.name == name).map(|m| format!("pid {}", m.pid)).collect();
                 let what =
