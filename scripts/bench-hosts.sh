@@ -9,7 +9,8 @@
 # command in: the loop latency) p50 / p99 / max, the deadline misses, and
 # the steady-state RMS of each angle; every run's timing trace, and a timing
 # model fitted to the 1 kHz PDP run of each transport (for
-# `scripts/bench-noise.sh --timing-model`, the verdict under that timing).
+# `scripts/bench-noise.sh --timing-model`, the verdict under that timing;
+# --publish puts them beside the report).
 #
 #   scripts/bench-hosts.sh [--rates 100,1000,2000,5000] [--duration S]
 #       [--controllers pdp,lqr] [--added-delay-us US] [--out DIR]
@@ -47,7 +48,6 @@ IFS=, read -ra controller_list <<< "$controllers"
 for c in "${controller_list[@]}"; do
     [ -f "stacks/cart-$c.toml" ] || die "--controllers: $c: no stacks/cart-$c.toml (use pdp, lqr, lqr-difference)"
 done
-command -v unshare >/dev/null && command -v ip >/dev/null || die "needs unshare and ip (util-linux, iproute2)"
 
 build_stack >/dev/null 2>&1 || build_stack
 export PDP_BIN="$BIN"
@@ -55,26 +55,8 @@ mkdir -p "$out"
 rm -f "$out"/*.json "$out"/*.log "$out"/*.timing
 out=$(cd "$out" && pwd)
 
-# Two hosts: each a shell holding a network and a mount namespace with
-# private /dev/shm and /tmp/iceoryx2, loopback up; killed on exit, and the
-# namespaces, mounts and the veth pair go with them.
-holders=()
-cleanup() { [ ${#holders[@]} -eq 0 ] || kill "${holders[@]}" 2>/dev/null || true; }
-trap cleanup EXIT
-host() { # host FILE: starts a host, its holder's PID into FILE
-    unshare --net --mount --fork sh -c "mount --make-rprivate / && mount -t tmpfs -o size=256m tmpfs /dev/shm && \
-        mkdir -p /tmp/iceoryx2 && mount -t tmpfs tmpfs /tmp/iceoryx2 && ip link set lo up && echo \$\$ > $1 && exec sleep infinity" &
-    holders+=($!)
-}
-host "$out/plant.pid"; host "$out/controller.pid"
-for _ in $(seq 100); do [ -s "$out/plant.pid" ] && [ -s "$out/controller.pid" ] && break; sleep 0.05; done
-pa=$(cat "$out/plant.pid") pb=$(cat "$out/controller.pid")
-va="bha$$" vb="bhb$$" ipa=10.78.0.1 ipb=10.78.0.2
-ip link add "$va" type veth peer name "$vb"
-ip link set "$va" netns "$pa"; ip link set "$vb" netns "$pb"
-nsenter -t "$pa" -n ip addr add "$ipa/30" dev "$va"; nsenter -t "$pa" -n ip link set "$va" up
-nsenter -t "$pb" -n ip addr add "$ipb/30" dev "$vb"; nsenter -t "$pb" -n ip link set "$vb" up
-in_host() { local pid=$1; shift; nsenter -t "$pid" -n -m "$@"; }
+source scripts/lib/hosts.sh
+make_hosts "$out" 10.78.0
 
 runs_done=0
 common() { # common NAME RATE CONTROLLER: the --set flags of a run
@@ -87,12 +69,12 @@ one_host() { # one_host NAME RATE CONTROLLER
 }
 two_hosts() { # two_hosts NAME RATE CONTROLLER
     local flags
-    flags="$(common "$@") --set hosts.plant=$ipa --set hosts.controller=$ipb --set hosts.added_delay_us=$delay"
+    flags="$(common "$@") --set hosts.plant=$IPA --set hosts.controller=$IPB --set hosts.added_delay_us=$delay"
     # shellcheck disable=SC2086
-    in_host "$pb" "$BIN/pdp-stack" run "$PWD/stacks/cart-$3.toml" $flags --host controller > "$out/$1.controller.log" 2>&1 &
+    in_host "$PB" "$BIN/pdp-stack" run "$PWD/stacks/cart-$3.toml" $flags --host controller > "$out/$1.controller.log" 2>&1 &
     local controller=$! status=0
     # shellcheck disable=SC2086
-    in_host "$pa" "$BIN/pdp-stack" run "$PWD/stacks/cart-$3.toml" $flags --host plant > "$out/$1.log" 2>&1 || status=$?
+    in_host "$PA" "$BIN/pdp-stack" run "$PWD/stacks/cart-$3.toml" $flags --host plant > "$out/$1.log" 2>&1 || status=$?
     wait "$controller" || status=$?
     [ "$status" = 0 ] || { tail -5 "$out/$1.log" "$out/$1.controller.log" >&2; exit 1; }
 }
@@ -113,4 +95,8 @@ for where in one two; do
 done
 python3 scripts/lib/hosts-table.py "$out" "$rates" "$controllers" "$delay" > "$out/report.md"
 cat "$out/report.md"
-[ -z "$publish" ] || scripts/lib/publish-report.sh "$out" "$publish" "$invocation"
+if [ -n "$publish" ]; then
+    scripts/lib/publish-report.sh "$out" "$publish" "$invocation"
+    # The timing models beside the report: `bench-noise.sh --timing-model`.
+    cp "$out"/timing-*.toml "${publish%.md}/"
+fi
