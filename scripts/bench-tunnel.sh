@@ -10,10 +10,13 @@
 # across the hosts (lockstep, so the loop latency is the round trip plus the
 # two relays). Report in DIR/report.md.
 #
-#   scripts/bench-tunnel.sh [--rounds N] [--out DIR] [--publish docs/NAME.md]
+#   scripts/bench-tunnel.sh [--rounds N] [--reuse-builds] [--out DIR]
+#       [--publish docs/NAME.md]
 #
 # Defaults: 1000 reactive rounds (100 polled: each takes 0.3 s), out/bench-tunnel.
-# The cold builds take about 10 min on 2 cores; nothing else should run.
+# The cold builds take about 13 min on 2 cores; nothing else should run.
+# Their times (cargo's own) go to DIR/builds.txt and the tunnel stays in
+# DIR/tunnel: --reuse-builds takes both from an earlier run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
@@ -21,14 +24,15 @@ source scripts/lib/hosts.sh
 die() { echo "bench-tunnel: $*" >&2; exit 2; }
 
 invocation="scripts/bench-tunnel.sh $*"
-rounds=1000 out=out/bench-tunnel publish=
+rounds=1000 out=out/bench-tunnel publish= reuse=
 while [ $# -gt 0 ]; do
     case "$1" in
         --rounds|--out|--publish) [ $# -ge 2 ] || die "$1: needs a value";;&
         --rounds) rounds=$2; shift 2;;
         --out) out=$2; shift 2;;
         --publish) publish=$2; shift 2;;
-        -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 0;;
+        --reuse-builds) reuse=yes; shift;;
+        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 0;;
         *) die "unknown option $1 (see --help)";;
     esac
 done
@@ -40,36 +44,42 @@ scratch=$(mktemp -d)
 cleanup() { end_hosts; rm -rf "$scratch"; }
 trap cleanup EXIT
 
-timed() { # timed LOG CMD...: the seconds CMD took
-    local t0 t1
-    t0=$(date +%s.%N)
+built() { # built LOG CMD...: CMD's output into LOG; cargo's own build time, s, and the crates it compiled
     "${@:2}" > "$1" 2>&1 || { tail -5 "$1" >&2; exit 1; }
-    t1=$(date +%s.%N)
-    awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.0f", b - a }'
+    awk '/Finished/ { t = 0; for (i = 1; i <= NF; i++) { if ($i ~ /^[0-9.]+m$/) t += 60 * $i; if ($i ~ /^[0-9.]+s$/) t += $i } }
+        /^ *Compiling/ { n++ } END { printf "%.0f %d", t, n }' "$1"
 }
-step "cold build of the tunnel (cargo install iceoryx2-integrations-zenoh-link-tunnel-cli@0.10.0)"
-tunnel_s=$(CARGO_TARGET_DIR="$scratch/tunnel-target" timed "$out/tunnel-build.log" \
-    cargo install --root "$scratch/tunnel" iceoryx2-integrations-zenoh-link-tunnel-cli@0.10.0)
-tunnel_crates=$(grep -c '^ *Compiling' "$out/tunnel-build.log" || true)
-step "cold build of pdp-bridge (cargo build --release -p bridge)"
-bridge_s=$(CARGO_TARGET_DIR="$scratch/bridge-target" timed "$out/bridge-build.log" cargo build --release --locked -p bridge)
-bridge_crates=$(grep -c '^ *Compiling' "$out/bridge-build.log" || true)
-rm -rf "$scratch/tunnel-target" "$scratch/bridge-target"
+tunnel=$out/tunnel/bin/iox2-link-tunnel-zenoh
+if [ -z "$reuse" ] || [ ! -x "$tunnel" ] || [ ! -s "$out/builds.txt" ]; then
+    step "cold build of the tunnel (cargo install iceoryx2-integrations-zenoh-link-tunnel-cli@0.10.0)"
+    tunnel_build=$(CARGO_TARGET_DIR="$scratch/tunnel-target" built "$out/tunnel-build.log" \
+        cargo install --root "$out/tunnel" iceoryx2-integrations-zenoh-link-tunnel-cli@0.10.0)
+    rm -rf "$scratch/tunnel-target"
+    step "cold build of pdp-bridge (cargo build --release -p bridge)"
+    bridge_build=$(CARGO_TARGET_DIR="$scratch/bridge-target" built "$out/bridge-build.log" cargo build --release --locked -p bridge)
+    rm -rf "$scratch/bridge-target"
+    echo "$tunnel_build $bridge_build" > "$out/builds.txt"
+fi
+read -r tunnel_s tunnel_crates bridge_s bridge_crates < "$out/builds.txt"
 
-make_hosts "$out" 10.79.0
-tunnel=$scratch/tunnel/bin/iox2-link-tunnel-zenoh
-config() { # config FILE LISTEN [CONNECT]
-    echo "{ mode: \"peer\", scouting: { multicast: { enabled: false } }, listen: { endpoints: [\"tcp/$2:7448\"] }${3:+, connect: { endpoints: [\"tcp/$3:7448\"] }} }" > "$1"
+config() { # config FILE PORT LISTEN [CONNECT]
+    local connect=
+    [ -z "${4:-}" ] || connect=", connect: { endpoints: [\"tcp/$4:$2\"] }"
+    echo "{ mode: \"peer\", scouting: { multicast: { enabled: false } }, listen: { endpoints: [\"tcp/$3:$2\"] }$connect }" > "$1"
 }
-config "$scratch/a.json5" "$IPA"; config "$scratch/b.json5" "$IPB" "$IPA"
-probe() { # probe NAME ROUNDS TUNNEL-FLAGS...
+net=0
+probe() { # probe NAME ROUNDS TUNNEL-FLAGS...: on a fresh pair of hosts (a killed run's ports linger)
     local name=$1 n=$2 pids=() status=0
     shift 2
-    in_host "$PA" "$tunnel" -z "$scratch/a.json5" -a 'probe/*' "$@" > "$out/$name.tunnel-a.log" 2>&1 & pids+=($!)
-    in_host "$PB" "$tunnel" -z "$scratch/b.json5" -a 'probe/*' "$@" > "$out/$name.tunnel-b.log" 2>&1 & pids+=($!)
-    in_host "$PB" "$BIN/tunnel-probe" pong --seconds 900 > "$out/$name.pong.log" 2>&1 & pids+=($!)
+    make_hosts "$out" 10.79.$((++net))
+    config "$scratch/a.json5" 7448 "$IPA"; config "$scratch/b.json5" 7448 "$IPB" "$IPA"
+    # nsenter itself (not a function's subshell) in the background, so that
+    # the PIDs are the programs'.
+    nsenter -t "$PA" -n -m "$tunnel" -z "$scratch/a.json5" -a 'probe/*' "$@" > "$out/$name.tunnel-a.log" 2>&1 & pids+=($!)
+    nsenter -t "$PB" -n -m "$tunnel" -z "$scratch/b.json5" -a 'probe/*' "$@" > "$out/$name.tunnel-b.log" 2>&1 & pids+=($!)
+    nsenter -t "$PB" -n -m "$BIN/tunnel-probe" pong --seconds 900 > "$out/$name.pong.log" 2>&1 & pids+=($!)
     in_host "$PA" "$BIN/tunnel-probe" ping --rounds "$n" > "$out/$name.txt" 2>&1 || status=$?
-    kill "${pids[@]}" 2>/dev/null || true
+    kill -KILL "${pids[@]}" 2>/dev/null || true
     wait "${pids[@]}" 2>/dev/null || true
     [ "$status" = 0 ] || { cat "$out/$name.txt" >&2; exit 1; }
 }
@@ -78,6 +88,7 @@ probe tunnel-poll $(( rounds / 10 ))
 step "the tunnel, reactive (--reactive, woken by the probe's events): $rounds round trips"
 probe tunnel-reactive "$rounds" --reactive --listener probe/ping --listener probe/pong
 step "pdp-bridge: the stack across the hosts, lockstep, $rounds ticks"
+make_hosts "$out" 10.79.$((++net))
 flags=(--set run.mode=lockstep --set run.rate_hz=1000 --set run.duration_s="$(awk -v n="$rounds" 'BEGIN { print n / 1000 }')"
     --set output.window_start_s=0 --set hosts.plant="$IPA" --set hosts.controller="$IPB" --set run.domain="bt$$")
 in_host "$PB" "$BIN/pdp-stack" run "$PWD/stacks/cart-pdp.toml" "${flags[@]}" --host controller > "$out/bridge.controller.log" 2>&1 &

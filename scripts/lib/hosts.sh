@@ -1,7 +1,8 @@
 # Two hosts on this machine for the scripts that measure across hosts:
 # each a shell holding a network and a mount namespace with private
 # /dev/shm and /tmp/iceoryx2 and loopback up, joined by a veth pair of a
-# /30 network. Sourced, not run: `make_hosts DIR NET` sets PA and PB (the
+# /30 network. Sourced, not run: `make_hosts DIR NET` (again for a fresh
+# pair, on another NET) sets PA and PB (the
 # holders' PIDs), IPA and IPB; `in_host PID CMD...` runs a command inside;
 # the holders are killed on exit, and the namespaces, the mounts and the
 # veth pair go with them. (The holder inside is what is killed: `unshare
@@ -24,7 +25,8 @@ make_hosts() { # make_hosts DIR NET (NET: the first three octets, 10.78.0)
     for _ in $(seq 100); do [ -s "$1/plant.pid" ] && [ -s "$1/controller.pid" ] && break; sleep 0.05; done
     PA=$(cat "$1/plant.pid") PB=$(cat "$1/controller.pid") IPA=$2.1 IPB=$2.2
     holders+=("$PA" "$PB")
-    local va="h$$a" vb="h$$b"
+    hosts_made=$(( ${hosts_made:-0} + 1 ))
+    local va="h$$x${hosts_made}a" vb="h$$x${hosts_made}b"
     ip link add "$va" type veth peer name "$vb"
     ip link set "$va" netns "$PA"; ip link set "$vb" netns "$PB"
     nsenter -t "$PA" -n ip addr add "$IPA/30" dev "$va"; nsenter -t "$PA" -n ip link set "$va" up

@@ -10,7 +10,9 @@
 //! - A link cut for 1 s trips the plant's watchdog within W + 2 ticks of
 //!   the last command that came through, on the plant's host alone; the
 //!   safe state holds while the link is down, control resumes when it
-//!   returns, and every process ends by itself.
+//!   returns, and every process ends by itself. A killed bridge is a lost
+//!   link too: the plant's host runs on, safe; the controller's launcher,
+//!   whose clock it was, stops its set.
 //! - Hosts with different plant files refuse each other (exit 2); a host
 //!   that does not resolve, `--host` without `[hosts]` and `[hosts]`
 //!   without `--host` are refused before anything starts.
@@ -25,7 +27,9 @@ use std::time::{Duration, Instant};
 use plant_proc::timing::TimingTrace;
 use stack_tests::hosts::{Host, Joined, join};
 use stack_tests::reference::{self, Scenario, root};
-use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, pdp_stack, stack_file, unique_domain};
+use stack_tests::stack::{
+    assert_nothing_left, bin_dir, exclusive, pdp_stack, stack_file, stack_processes, unique_domain,
+};
 
 /// The watchdog limit of these runs, ticks (the default).
 const W: u64 = 20;
@@ -99,13 +103,14 @@ fn finish(mut child: Child, limit: Duration) -> Output {
 
 /// Runs `s` in `mode` across two hosts: its plant's side with the
 /// overrides `plant_sets`, its controller's with `controller_sets` (`{dir}`
-/// in them is the scratch folder); `during` runs while they do. `None`
-/// where namespaces are not allowed.
+/// in them is the scratch folder); `during` runs while they do, given the
+/// plant's host, the link and the domain. `None` where namespaces are not
+/// allowed.
 fn across(
     s: &Scenario,
     mode: &str,
     (plant_sets, controller_sets): (&[String], &[String]),
-    during: impl FnOnce(&Host, &Joined),
+    during: impl FnOnce(&Host, &Joined, &str),
 ) -> Option<Run> {
     let (a, b, link) = match two_hosts() {
         Ok(hosts) => hosts,
@@ -125,7 +130,7 @@ fn across(
     };
     let controller = launcher(&b, &file, "controller", &fill(controller_sets));
     let plant = launcher(&a, &file, "plant", &fill(plant_sets));
-    during(&a, &link);
+    during(&a, &link, &domain);
     let limit = Duration::from_secs_f64(s.duration + 40.0);
     let run = Run { plant: finish(plant, limit), controller: finish(controller, limit), dir };
     assert_nothing_left(&domain);
@@ -140,6 +145,19 @@ fn across(
     Some(run)
 }
 
+/// The manipulator under Eq. (53) at 100 Hz for `duration` s: undamped, so
+/// the safe state (zero torque) leaves it swinging, not falling; it settles
+/// again once control resumes.
+fn manipulator_at_100_hz(duration: f64) -> Scenario {
+    Scenario {
+        plant: "plants/manipulator.toml",
+        controller: "controllers/manipulator-paper.toml",
+        initial: vec![0.1, -0.1],
+        rate: 100,
+        ..Scenario::pendulum_pdp(duration)
+    }
+}
+
 fn sets(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
 }
@@ -149,7 +167,7 @@ fn lockstep_across_two_hosts_equals_the_reference_loop() {
     let _one = exclusive();
     let mut s = Scenario::pendulum_pdp(2.0);
     s.noise_power = 1e-8;
-    let Some(run) = across(&s, "lockstep", (&[], &[]), |_, _| {}) else { return };
+    let Some(run) = across(&s, "lockstep", (&[], &[]), |_, _, _| {}) else { return };
     assert!(run.succeeded(), "{}", run.stderr());
     let (trace, outcome) = reference::run(&s);
     let bus_trace = run.read("trace.csv");
@@ -167,7 +185,7 @@ fn lockstep_across_two_hosts_equals_the_reference_loop() {
 fn a_wall_run_across_two_hosts_holds_the_pendulum_at_1_khz() {
     let _one = exclusive();
     let s = Scenario::pendulum_pdp(4.0);
-    let Some(run) = across(&s, "wall", (&sets(&["output.window_start_s=2"]), &[]), |_, _| {}) else { return };
+    let Some(run) = across(&s, "wall", (&sets(&["output.window_start_s=2"]), &[]), |_, _, _| {}) else { return };
     assert!(run.succeeded(), "{}", run.stderr());
     let summary = run.summary();
     let (outcome, latency) = (&summary["outcome"], &summary["timing"]["loop_latency"]);
@@ -182,15 +200,9 @@ fn a_wall_run_across_two_hosts_holds_the_pendulum_at_1_khz() {
 #[test]
 fn a_cut_link_trips_the_plant_s_watchdog_and_control_resumes_when_it_returns() {
     let _one = exclusive();
-    let mut s = Scenario::pendulum_pdp(8.0);
-    // The manipulator, Eq. (53): undamped, so the safe state (zero torque)
-    // leaves it swinging, not falling; it settles again once control resumes.
-    s.plant = "plants/manipulator.toml";
-    s.controller = "controllers/manipulator-paper.toml";
-    s.initial = vec![0.1, -0.1];
-    s.rate = 100;
+    let s = manipulator_at_100_hz(8.0);
     let plant_sets = sets(&["plant.after_trip=resume", "output.timing_trace={dir}/timing.txt"]);
-    let cut = |a: &Host, link: &Joined| {
+    let cut = |a: &Host, link: &Joined, _: &str| {
         std::thread::sleep(Duration::from_secs(3));
         a.ip(&format!("link set {} down", link.dev_a)).expect("link down");
         std::thread::sleep(Duration::from_secs(1));
@@ -229,6 +241,33 @@ fn a_cut_link_trips_the_plant_s_watchdog_and_control_resumes_when_it_returns() {
 }
 
 #[test]
+fn a_killed_bridge_is_a_lost_link_the_plant_stays_safe_and_nothing_hangs() {
+    let _one = exclusive();
+    let s = manipulator_at_100_hz(6.0);
+    let kill = |_: &Host, _: &Joined, domain: &str| {
+        std::thread::sleep(Duration::from_secs(3));
+        let bridge = stack_processes(domain)
+            .into_iter()
+            .find(|(_, cmdline)| cmdline.contains("--side=controller"))
+            .expect("the controller's bridge");
+        stack_tests::faults::sigkill(bridge.0);
+    };
+    let Some(run) = across(&s, "wall", (&[], &[]), kill) else { return };
+    let stderr = run.stderr();
+    // The plant's host runs to the end, safe from the trip on.
+    assert_eq!(run.plant.status.code(), Some(0), "{stderr}");
+    let outcome = &run.summary()["outcome"];
+    assert_eq!(outcome["ticks"], 600, "{stderr}");
+    assert!(outcome["watchdog_trips"].as_u64() >= Some(1), "{stderr}");
+    assert!(stderr.contains("pdp-bridge: the controller's host has left"), "{stderr}");
+    // The controller's: its clock is gone, so its launcher stops the set at
+    // once, with the bridge's status.
+    assert_eq!(run.controller.status.code(), Some(137), "the killed bridge's status: {stderr}");
+    assert!(stderr.contains("pdp-stack: bridge failed (status 137): stopping the set"), "{stderr}");
+    assert!(stderr.contains("controller-proc: terminated: "), "{stderr}");
+}
+
+#[test]
 fn hosts_with_different_plant_files_refuse_each_other() {
     let _one = exclusive();
     let s = Scenario::pendulum_pdp(2.0);
@@ -238,7 +277,7 @@ fn hosts_with_different_plant_files_refuse_each_other() {
         format!("controller.file={}", at("controllers/manipulator-paper.toml")),
         "plant.initial=[0.1,-0.1]".to_owned(),
     ];
-    let Some(run) = across(&s, "lockstep", (&[], &other), |_, _| {}) else { return };
+    let Some(run) = across(&s, "lockstep", (&[], &other), |_, _, _| {}) else { return };
     let stderr = run.stderr();
     for (out, line) in [
         (&run.plant, "pdp-bridge: the controller's host runs another plant than "),

@@ -8,7 +8,8 @@
 //! written by `scripts/bench-latency.sh` and `scripts/hop-phases.sh
 //! --publish`): every decimal figure and every throughput appears in one of
 //! them. So a re-run that changes a report shows here as the page's stale
-//! figure. (The README quotes no measured figure.)
+//! figure. The README quotes measured figures in one row, zenoh's in its
+//! dependency table, from the reports of the stack across hosts.
 
 use stack_tests::reference::root;
 
@@ -107,4 +108,27 @@ fn the_latency_page_summary_quotes_the_latency_reports() {
     let missing = not_in_reports(&figures, "docs/latency");
     assert!(missing.is_empty(), "docs/latency.md figures in no published report: {missing:?}");
     assert_eq!(measured("p50 37.6 us, 1.56x, 30341 ticks/s at 1000 Hz, v0.36."), ["37.6", "1.56", "30341", "0.36"]);
+}
+
+/// The page of the stack across hosts (`docs/hosts.md`) and the README's
+/// row for zenoh quote the reports of `scripts/bench-hosts.sh` and
+/// `scripts/bench-tunnel.sh` (`docs/hosts/*.md`).
+#[test]
+fn the_hosts_page_and_the_readme_s_transport_row_quote_the_hosts_reports() {
+    let page = std::fs::read_to_string(root().join("docs/hosts.md")).expect("docs/hosts.md");
+    // Its verdict per transport quotes the noise benchmark's reports.
+    let mut page_figures = measured(&page);
+    page_figures.extend(figures(&page));
+    assert!(page_figures.len() > 8, "the page's figures: {page_figures:?}");
+    let missing = not_in_reports(&not_in_reports(&page_figures, "docs/hosts"), "docs/noise-benchmark");
+    assert!(missing.is_empty(), "docs/hosts.md figures in no published report: {missing:?}");
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let row = readme.lines().find(|l| l.starts_with("| zenoh")).expect("the README's zenoh row");
+    // Every number of the row: decimals, and the counts and seconds.
+    let figures: Vec<String> =
+        row.split(|c: char| !(c.is_ascii_digit() || c == '.')).map(|w| w.trim_matches('.').to_owned()).collect();
+    let figures: Vec<String> = figures.into_iter().filter(|w| w.len() >= 3).collect();
+    assert!(figures.len() >= 6, "the row's figures: {figures:?}");
+    let missing = not_in_reports(&figures, "docs/hosts");
+    assert!(missing.is_empty(), "README zenoh row figures in no published report: {missing:?}");
 }
