@@ -13,8 +13,11 @@
 # --publish puts them beside the report).
 #
 #   scripts/bench-hosts.sh [--rates 100,1000,2000,5000] [--duration S]
-#       [--controllers pdp,lqr] [--added-delay-us US] [--out DIR]
-#       [--publish docs/NAME.md]
+#       [--controllers pdp,lqr] [--network veth|loopback]
+#       [--added-delay-us US] [--out DIR] [--publish docs/NAME.md]
+#
+# --network loopback: the two hosts keep their own /dev/shm but share the
+# machine's network, the bridges on 127.0.0.1 and 127.0.0.2.
 #
 # Defaults: those rates, 60 s per run, both controllers (stacks/cart-pdp.toml
 # and stacks/cart-lqr.toml), no added delay: 16 runs, about 17 min. Needs
@@ -22,20 +25,21 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-hosts: $*" >&2; exit 2; }
 
 invocation="scripts/bench-hosts.sh $*"
-rates=100,1000,2000,5000 duration=60 controllers=pdp,lqr delay=0 out=out/bench-hosts publish=
+rates=100,1000,2000,5000 duration=60 controllers=pdp,lqr delay=0 out=out/bench-hosts publish= network=veth
 while [ $# -gt 0 ]; do
     case "$1" in
-        --rates|--duration|--controllers|--added-delay-us|--out|--publish)
+        --rates|--duration|--controllers|--added-delay-us|--out|--publish|--network)
             [ $# -ge 2 ] || die "$1: needs a value";;&
         --rates) rates=$2; shift 2;;
         --duration) duration=$2; shift 2;;
         --controllers) controllers=$2; shift 2;;
         --added-delay-us) delay=$2; shift 2;;
         --out) out=$2; shift 2;;
+        --network) network=$2; shift 2;;
         --publish) publish=$2; shift 2;;
         -h|--help) usage; exit 0;;
         *) die "unknown option $1 (see --help)";;
@@ -44,6 +48,7 @@ done
 [[ "$rates" =~ ^[0-9]+(,[0-9]+)*$ ]] || die "--rates $rates: whole numbers of Hz, comma-separated"
 [[ "$duration" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--duration $duration: a number of seconds"
 [[ "$delay" =~ ^[0-9]+$ ]] || die "--added-delay-us $delay: a whole number of microseconds"
+case "$network" in veth|loopback) ;; *) die "--network $network: use veth or loopback";; esac
 IFS=, read -ra controller_list <<< "$controllers"
 for c in "${controller_list[@]}"; do
     [ -f "stacks/cart-$c.toml" ] || die "--controllers: $c: no stacks/cart-$c.toml (use pdp, lqr, lqr-difference)"
@@ -56,7 +61,7 @@ rm -f "$out"/*.json "$out"/*.log "$out"/*.timing
 out=$(cd "$out" && pwd)
 
 source scripts/lib/hosts.sh
-make_hosts "$out" 10.78.0
+make_hosts "$out" "$([ "$network" = loopback ] && echo loopback || echo 10.78.0)"
 
 runs_done=0
 common() { # common NAME RATE CONTROLLER: the --set flags of a run
@@ -93,7 +98,7 @@ for where in one two; do
     trace="$out/$where-${controller_list[0]}-1000.timing"
     [ -f "$trace" ] && "$BIN/pdp-timing" fit "$trace" --out "$out/timing-$where-host$([ $where = two ] && echo s).toml" 2>/dev/null
 done
-python3 scripts/lib/hosts-table.py "$out" "$rates" "$controllers" "$delay" > "$out/report.md"
+python3 scripts/lib/hosts-table.py "$out" "$rates" "$controllers" "$delay" "$network" > "$out/report.md"
 cat "$out/report.md"
 if [ -n "$publish" ]; then
     scripts/lib/publish-report.sh "$out" "$publish" "$invocation"

@@ -1,7 +1,7 @@
 """The report of scripts/bench-hosts.sh: per rate and controller, the run
 on one host beside the run across two (round trip, misses, steady-state
 RMS of each angle), the highest rate under 1% misses, and the fitted timing
-models. Usage: hosts-table.py DIR RATES CONTROLLERS ADDED_DELAY_US; writes
+models. Usage: hosts-table.py DIR RATES CONTROLLERS ADDED_DELAY_US NETWORK; writes
 DIR/results.json, prints the report (Markdown)."""
 
 import json
@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 WHERE = {"one": "one host (iceoryx2)", "two": "two hosts (zenoh, veth)"}
+NETWORKS = {"veth": "a veth pair between two network namespaces", "loopback": "the machine's loopback (the hosts' own /dev/shm, one network)"}
 
 
 def row(summary: dict) -> dict:
@@ -30,6 +31,8 @@ def row(summary: dict) -> dict:
 
 def main() -> int:
     out, rates, controllers, delay = Path(sys.argv[1]), sys.argv[2].split(","), sys.argv[3].split(","), int(sys.argv[4])
+    network = sys.argv[5]
+    WHERE["two"] = f"two hosts (zenoh, {network})"
     results = {}
     for rate in rates:
         for c in controllers:
@@ -43,7 +46,7 @@ def main() -> int:
                     }
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     added = f", {delay} us added each way" if delay else ""
-    print(f"# The stack across two hosts{added}\n")
+    print(f"# The stack across two hosts, over {NETWORKS[network]}{added}\n")
     print("Each run on the wall clock, the pendulum from (0.05, 0.05) with sensor noise of power 1e-9; round trip:")
     print("the plant's loop latency (measurement published to command in, on the plant's clock); RMS over the")
     print("second half of the run.\n")
