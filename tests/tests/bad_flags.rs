@@ -169,3 +169,27 @@ fn wake_paths_placements_and_cpus_are_checked() {
         refused(script, &args, want, "");
     }
 }
+
+#[test]
+fn flags_of_the_bridge() {
+    let plant = root().join("plants/dip-cart.toml").display().to_string();
+    let base = ["--plant", plant.as_str(), "--listen=127.0.0.1:7447", "--domain=t-bad-flags"];
+    let with = |extra: &[&'static str]| -> Vec<&str> { base.iter().copied().chain(extra.iter().copied()).collect() };
+    refused("pdp-bridge", &with(&["--side=desk"]), "pdp-bridge: invalid value 'desk' for '--side", "plant, controller");
+    refused(
+        "pdp-bridge",
+        &with(&["--side=plant", "--connect=127.0.0.2:7447"]),
+        "pdp-bridge: --connect:",
+        "the controller's side connects",
+    );
+    refused("pdp-bridge", &with(&["--side=controller"]), "pdp-bridge: --connect:", "and only it");
+    refused("pdp-bridge", &with(&["--side=plant", "--delay-us=-3"]), "pdp-bridge: ", "--delay-us");
+    refused(
+        "pdp-bridge",
+        &with(&["--side=plant", "--startup-timeout=0"]),
+        "pdp-bridge: --startup-timeout 0",
+        "positive",
+    );
+    let missing = ["--side=plant", "--plant=/nowhere.toml", "--listen=127.0.0.1:7447", "--domain=t-bad-flags"];
+    refused("pdp-bridge", &missing, "pdp-bridge: /nowhere.toml", "cannot read");
+}
