@@ -6,7 +6,8 @@
 //!
 //! - Lockstep across the hosts equals the in-process reference loop bit for
 //!   bit (noise included: it is applied on the plant's host).
-//! - On the wall clock the pendulum is held at 1 kHz.
+//! - On the wall clock the pendulum is held at 1 kHz; an added delay
+//!   (`hosts.added_delay_us`) lengthens every round trip by twice itself.
 //! - A link cut for 1 s trips the plant's watchdog within W + 2 ticks of
 //!   the last command that came through, on the plant's host alone; the
 //!   safe state holds while the link is down, control resumes when it
@@ -179,6 +180,23 @@ fn lockstep_across_two_hosts_equals_the_reference_loop() {
     let stderr = run.stderr();
     assert!(stderr.contains("pdp-bridge: plant side: 2001 sensor samples out, 2000 commands in"), "{stderr}");
     assert!(stderr.contains("pdp-bridge: controller side: 2000 commands out, 2001 sensor samples in"), "{stderr}");
+}
+
+/// `hosts.added_delay_us`: each bridge holds what it receives that long, so
+/// a round trip takes at least twice as long; lockstep still equals the
+/// reference loop.
+#[test]
+fn an_added_delay_lengthens_every_round_trip_and_changes_no_value() {
+    let _one = exclusive();
+    let s = Scenario::pendulum_pdp(0.5);
+    let delayed = sets(&["hosts.added_delay_us=2000"]);
+    let Some(run) = across(&s, "lockstep", (&delayed, &delayed), |_, _, _| {}) else { return };
+    assert!(run.succeeded(), "{}", run.stderr());
+    let (trace, _) = reference::run(&s);
+    assert_eq!(run.read("trace.csv"), trace, "the values do not depend on the timing in lockstep");
+    let summary = run.summary();
+    let p50 = summary["timing"]["loop_latency"]["p50_us"].as_f64().expect("p50");
+    assert!(p50 >= 4000.0, "two bridges holding 2 ms each: a round trip of {p50} us");
 }
 
 #[test]
