@@ -103,5 +103,5 @@ cat "$out/report.md"
 if [ -n "$publish" ]; then
     scripts/lib/publish-report.sh "$out" "$publish" "$invocation"
     # The timing models beside the report: `bench-noise.sh --timing-model`.
-    cp "$out"/timing-*.toml "${publish%.md}/"
+    for m in "$out"/timing-*.toml; do [ -f "$m" ] && cp "$m" "${publish%.md}/"; done
 fi

@@ -112,9 +112,6 @@ fn plant_side(plan: &Plan, session: &zenoh::Session, tokens: &Tokens, ours: u64)
             Ok(false)
         })
     });
-    let finish = |out: std::thread::JoinHandle<Result<Carried, Failure>>| {
-        out.join().unwrap_or_else(|_| Err(Failure::failed("the outbound thread panicked")))
-    };
     if inlet_made.recv_timeout(plan.startup).is_err() {
         return Err(finish(out).err().unwrap_or_else(|| Failure::failed("the sensor inlet did not open")));
     }
@@ -172,9 +169,6 @@ fn controller_side(
         let _ = ready.send(inputs);
         outbound(&inlet, &commands, |_| false, &mut |_| Ok(stop.load(Ordering::Relaxed)))
     });
-    let finish = |out: std::thread::JoinHandle<Result<Carried, Failure>>| {
-        out.join().unwrap_or_else(|_| Err(Failure::failed("the outbound thread panicked")))
-    };
     let Ok(inputs) = length.recv_timeout(startup + Duration::from_secs(1)) else {
         return Err(finish(out).err().unwrap_or_else(|| Failure::failed("the command inlet did not open")));
     };
@@ -192,6 +186,11 @@ fn controller_side(
     done.store(true, Ordering::Relaxed);
     let out = finish(out);
     Ok(Report { into: into?, out: out? })
+}
+
+/// What the outbound thread carried, or why it stopped.
+fn finish(out: std::thread::JoinHandle<Result<Carried, Failure>>) -> Result<Carried, Failure> {
+    out.join().unwrap_or_else(|_| Err(Failure::failed("the outbound thread panicked")))
 }
 
 fn declare(session: &zenoh::Session, key: String) -> Result<zenoh::liveliness::LivelinessToken, Failure> {

@@ -110,3 +110,17 @@ pub fn join(a: &Host, b: &Host) -> Result<Joined, String> {
     }
     Ok(Joined { ip_a, ip_b, dev_a: va })
 }
+
+/// Ends two joined hosts after a test, checking that neither kept a file
+/// of `domain` in its `/dev/shm` and that the veth pair went with them.
+pub fn end_hosts((a, b): (Host, Host), link: &Joined, domain: &str) {
+    for host in [&a, &b] {
+        let out = host.command("ls").arg("/dev/shm").output().expect("ls");
+        let left = String::from_utf8_lossy(&out.stdout);
+        assert!(!left.contains(domain), "a host kept {left}");
+    }
+    drop((a, b));
+    let links = Command::new("ip").args(["-o", "link"]).output().expect("ip link");
+    let links = String::from_utf8_lossy(&links.stdout);
+    assert!(!links.contains(&link.dev_a), "a veth end was left: {links}");
+}

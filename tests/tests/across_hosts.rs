@@ -26,7 +26,7 @@ use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use plant_proc::timing::TimingTrace;
-use stack_tests::hosts::{Host, Joined, join};
+use stack_tests::hosts::{Host, Joined, end_hosts, join};
 use stack_tests::reference::{self, Scenario, root};
 use stack_tests::stack::{
     assert_nothing_left, bin_dir, exclusive, pdp_stack, stack_file, stack_processes, unique_domain,
@@ -135,14 +135,7 @@ fn across(
     let limit = Duration::from_secs_f64(s.duration + 40.0);
     let run = Run { plant: finish(plant, limit), controller: finish(controller, limit), dir };
     assert_nothing_left(&domain);
-    for host in [&a, &b] {
-        let out = host.command("ls").arg("/dev/shm").output().expect("ls");
-        let left = String::from_utf8_lossy(&out.stdout);
-        assert!(!left.contains(&domain), "a host kept {left}");
-    }
-    drop((a, b));
-    let links = std::process::Command::new("ip").args(["-o", "link"]).output().expect("ip link");
-    assert!(!String::from_utf8_lossy(&links.stdout).contains(&link.dev_a), "the veth pair was left");
+    end_hosts((a, b), &link, &domain);
     Some(run)
 }
 

@@ -8,7 +8,7 @@
 
 use std::process::Stdio;
 
-use stack_tests::hosts::{Host, join};
+use stack_tests::hosts::{Host, end_hosts, join};
 use stack_tests::reference::root;
 use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive};
 
@@ -64,14 +64,5 @@ fn two_hosts_reach_each_other_and_keep_their_shared_memory_apart() {
         assert!(out.status.success() && err.contains("2000 of 2000 ticks"), "{err}");
     }
     assert_nothing_left(&domain); // the machine's own /dev/shm never had them
-    for host in [&a, &b] {
-        let out = host.command("ls").arg("/dev/shm").output().expect("ls");
-        let left = String::from_utf8_lossy(&out.stdout);
-        assert!(!left.contains(&domain), "the host kept {left}");
-    }
-    drop((a, b));
-    let links = std::process::Command::new("ip").args(["-o", "link"]).output().expect("ip link");
-    let links = String::from_utf8_lossy(&links.stdout);
-    let tag = format!("pdpa{:x}", std::process::id());
-    assert!(!links.contains(&tag), "a veth end was left: {links}");
+    end_hosts((a, b), &link, &domain);
 }
