@@ -14,9 +14,10 @@
 //! at the first read, and lost if its publisher had gone by then: the
 //! recorder lost the plant's end-of-run event that way).
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::fmt::Debug;
 use std::marker::PhantomData;
+use std::mem::MaybeUninit;
 use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
@@ -24,6 +25,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::Service;
 use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
@@ -85,6 +87,8 @@ type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortF
 /// The ports of an outlet, and of an inlet, of service type `S`.
 type SendingPorts<S, H> = (Publisher<S, [f64], H>, Notifier<S>);
 type ReceivingPorts<S, H> = (Subscriber<S, [f64], H>, Listener<S>);
+/// A sample loaned ahead of its message ([`Outlet::ready`]).
+type Spare<S, H> = RefCell<Option<SampleMutUninit<S, [MaybeUninit<f64>], H>>>;
 
 /// One process's attachment to a domain: an iceoryx2 node of the service
 /// type of the domain's wake path.
@@ -145,10 +149,10 @@ impl Bus {
     /// (a longer one is refused).
     pub fn outlet<H: Header>(&self, topic: Topic<H>, values: usize) -> Result<Outlet<H>, BusError> {
         let ends = match &self.node {
-            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic, values)?),
-            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic, values)?),
+            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic, values)?, None.into()),
+            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic, values)?, None.into()),
         };
-        Ok(Outlet { ends, topic })
+        Ok(Outlet { ends, topic, values })
     }
 
     /// The receiving end of `topic`, keeping up to `buffer` unread samples
@@ -290,25 +294,44 @@ fn inlet_ends<S: Service, H: Header>(
 }
 
 /// Publishes on a topic, then notifies its listeners.
+///
+/// Between messages an outlet holds the next one's sample, loaned from
+/// shared memory as soon as the last was announced ([`Self::ready`]): the
+/// loan (reclaiming what subscribers returned, taking a chunk from the
+/// pool) then happens while the next process runs, not between a
+/// message's stamp and its send.
 pub struct Outlet<H: Header> {
     ends: OutletEnds<H>,
     topic: Topic<H>,
+    /// The length of the messages the outlet was created for.
+    values: usize,
 }
 
 enum OutletEnds<H: Header> {
-    Socket(SendingPorts<ipc::Service, H>),
-    Futex(SendingPorts<FutexService, H>),
+    Socket(SendingPorts<ipc::Service, H>, Spare<ipc::Service, H>),
+    Futex(SendingPorts<FutexService, H>, Spare<FutexService, H>),
 }
 
-/// Loans a sample of the parts' total length, writes the header and the
-/// parts one after the other, and sends it.
-fn send_on<S: Service, H: Header>(
+fn loan<S: Service, H: Header>(
     publisher: &Publisher<S, [f64], H>,
+    len: usize,
+) -> Result<SampleMutUninit<S, [MaybeUninit<f64>], H>, String> {
+    publisher.loan_slice_uninit(len).map_err(|e| format!("{e:?}"))
+}
+
+/// Takes the spare sample if it has the parts' total length (else loans
+/// one of that length), writes the header and the parts one after the
+/// other, and sends it.
+fn send_on<S: Service, H: Header>(
+    (publisher, spare): (&Publisher<S, [f64], H>, &Spare<S, H>),
     header: &H,
     parts: &[&[f64]],
 ) -> Result<usize, String> {
     let len = parts.iter().map(|p| p.len()).sum();
-    let mut sample = publisher.loan_slice_uninit(len).map_err(|e| format!("{e:?}"))?;
+    let mut sample = match spare.borrow_mut().take() {
+        Some(sample) if sample.payload().len() == len => sample,
+        _ => loan(publisher, len)?,
+    };
     *sample.user_header_mut() = *header;
     // Value i in order: the part it falls in, then its place there.
     let (mut part, mut base) = (0, 0);
@@ -324,11 +347,13 @@ fn send_on<S: Service, H: Header>(
 
 impl<H: Header> Outlet<H> {
     /// Writes `header` and the values (the `parts` one after the other)
-    /// into shared memory, sends them and wakes the listeners; returns how
-    /// many subscribers received it.
+    /// into shared memory, sends them and wakes the listeners, then loans
+    /// the next message's sample ([`Self::ready`]); returns how many
+    /// subscribers received it.
     pub fn publish(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
         let delivered = self.send(header, parts)?;
         self.notify()?;
+        self.ready()?;
         Ok(delivered)
     }
 
@@ -341,8 +366,8 @@ impl<H: Header> Outlet<H> {
     /// writes the message and sends it (nobody is woken yet).
     pub fn send(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
         match &self.ends {
-            OutletEnds::Socket((publisher, _)) => send_on(publisher, header, parts),
-            OutletEnds::Futex((publisher, _)) => send_on(publisher, header, parts),
+            OutletEnds::Socket((publisher, _), spare) => send_on((publisher, spare), header, parts),
+            OutletEnds::Futex((publisher, _), spare) => send_on((publisher, spare), header, parts),
         }
         .map_err(|e| BusError::message(self.topic.name, e))
     }
@@ -350,10 +375,36 @@ impl<H: Header> Outlet<H> {
     /// The second half of [`Self::publish`]: wakes the listeners.
     pub fn notify(&self) -> Result<(), BusError> {
         match &self.ends {
-            OutletEnds::Socket((_, notifier)) => notifier.notify().map(|_| ()),
-            OutletEnds::Futex((_, notifier)) => notifier.notify().map(|_| ()),
+            OutletEnds::Socket((_, notifier), _) => notifier.notify().map(|_| ()),
+            OutletEnds::Futex((_, notifier), _) => notifier.notify().map(|_| ()),
         }
         .map_err(|e| BusError::new(self.topic.name, e))
+    }
+
+    /// Loans the sample of the next message (of the outlet's length), unless
+    /// one is held already; [`Self::publish`] does so after it notified. An
+    /// outlet of messages without values (plant events) holds none.
+    pub fn ready(&self) -> Result<(), BusError> {
+        fn fill<S: Service, H: Header>(
+            publisher: &Publisher<S, [f64], H>,
+            spare: &Spare<S, H>,
+            len: usize,
+        ) -> Result<(), String> {
+            let mut spare = spare.borrow_mut();
+            if spare.is_none() {
+                *spare = Some(loan(publisher, len)?);
+            }
+            Ok(())
+        }
+        let len = self.values;
+        if len == 0 {
+            return Ok(());
+        }
+        match &self.ends {
+            OutletEnds::Socket((publisher, _), spare) => fill(publisher, spare, len),
+            OutletEnds::Futex((publisher, _), spare) => fill(publisher, spare, len),
+        }
+        .map_err(|e| BusError::message(self.topic.name, e))
     }
 }
 

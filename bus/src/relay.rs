@@ -49,17 +49,36 @@ pub struct Relayed {
     pub published: u64,
 }
 
-/// Runs `step` on every sample of `input`, which writes its output into the
+/// What a relay does with its samples: a closure `(sample, output) ->
+/// publish?` is one.
+pub trait Hop<H: Header> {
+    /// Writes the output of `sample` into `out` (stamping its own hop time)
+    /// and says whether to publish it.
+    fn step(&mut self, sample: &StateSample<'_>, out: &mut Owned<H>) -> bool;
+
+    /// Work for the next sample, done once an output is out and the next
+    /// process runs (it is woken with a shorter time slice, so it preempts
+    /// this one: `placement.slices`); nothing by default.
+    fn ahead(&mut self) {}
+}
+
+impl<H: Header, F: FnMut(&StateSample<'_>, &mut Owned<H>) -> bool> Hop<H> for F {
+    fn step(&mut self, sample: &StateSample<'_>, out: &mut Owned<H>) -> bool {
+        self(sample, out)
+    }
+}
+
+/// Runs `hop` on every sample of `input`: it writes its output into the
 /// relay's buffer (kept from tick to tick: it allocates only while it grows
-/// to its size, on the first sample) and says whether to publish it on
-/// `output`; `step` stamps its own hop time. `clock` is the node name of
-/// the clock master on `bus`.
+/// to its size, on the first sample), which goes out on `output` if it
+/// says so; after each wake-up that brought samples, [`Hop::ahead`].
+/// `clock` is the node name of the clock master on `bus`.
 pub fn relay<H: Header>(
     (bus, clock): (&Bus, &str),
     input: &Inlet<StateHeader>,
     output: &Outlet<H>,
     silence: Silence,
-    mut step: impl FnMut(&StateSample<'_>, &mut Owned<H>) -> bool,
+    mut hop: impl Hop<H>,
 ) -> Result<Relayed, BusError> {
     let mut out = Owned::<H>::default();
     let mut done = Relayed { stop: Stop::Terminated, received: 0, published: 0 };
@@ -77,7 +96,7 @@ pub fn relay<H: Header>(
             done.received += 1;
             last_seq = sample.seq;
             end |= sample.is_end_of_run();
-            if step(sample, &mut out) {
+            if hop.step(sample, &mut out) {
                 match output.publish_owned(&out) {
                     Ok(_) => done.published += 1,
                     Err(e) => failure = Some(e),
@@ -92,6 +111,7 @@ pub fn relay<H: Header>(
             return Ok(done);
         }
         if got > 0 {
+            hop.ahead();
             last = Instant::now();
         } else {
             if done.received > 0 && clock_gone(bus.domain(), clock, last.elapsed()) {

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use bus::args::BusArgs;
+use bus::message::{OwnedCommand, StateSample};
 use bus::port::{COMMAND, SENSOR};
 use bus::relay::{closing_line, relay};
 use bus::{Bus, nodes, os};
@@ -75,7 +76,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let output = bus.outlet(COMMAND, controller.inputs()).map_err(Failure::failed)?;
     let mut controller = controller;
     let mut foreign = false;
-    let relayed = relay((&bus, &args.clock), &input, &output, silence, |sample, command| {
+    let relayed = relay((&bus, &args.clock), &input, &output, silence, |sample: &StateSample<'_>, command: &mut OwnedCommand| {
         if !sample.is_of(controller.dof()) && !std::mem::replace(&mut foreign, true) {
             wire::say!(
                 "controller-proc: tick {}: a sample of {} coordinates ({} values) for a controller of {}: not answered (is plant-proc running another plant file? further ones are dropped silently)",

@@ -10,6 +10,8 @@
 //! be recomputed on its own.
 
 use bus::message::{OwnedState, StateSample};
+use bus::os::monotonic_ns;
+use bus::relay::Hop;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -99,6 +101,102 @@ impl NoiseInjector {
             for (i, v) in qd.iter_mut().take(n).enumerate() {
                 *v += noise.at(velocity_channel(i), t);
             }
+        }
+    }
+}
+
+/// The noise of the next hold intervals, drawn before their samples come:
+/// noise-proc draws it while the rest of the loop runs, so a sample only
+/// has it added. The noise is a pure function of (seed, channel, interval),
+/// so drawing it early changes no value ([`NoiseInjector::apply_drawn`]
+/// adds the very numbers [`NoiseInjector::apply`] would draw).
+#[derive(Debug, Clone, Default)]
+pub struct Drawn {
+    /// Two hold intervals' noise: positions then velocities, 2n values.
+    slots: [(Option<u64>, Vec<f64>); 2],
+}
+
+impl NoiseInjector {
+    /// The hold interval of simulated time `t` (`None`: no noise at all).
+    fn interval(&self, t: u64) -> Option<u64> {
+        self.position.as_ref().or(self.velocity.as_ref()).map(|noise| t / noise.sample_time_ns)
+    }
+
+    /// Draws the noise of interval `j` of `n` coordinates into `values`.
+    fn draw(&self, j: u64, n: usize, values: &mut Vec<f64>) {
+        values.clear();
+        for (noise, channel) in
+            [(&self.position, position_channel as fn(usize) -> u64), (&self.velocity, velocity_channel)]
+        {
+            let draw = |i| noise.as_ref().map_or(0.0, |noise| noise.sigma * standard_normal(noise.seed, channel(i), j));
+            values.extend((0..n).map(draw));
+        }
+    }
+
+    /// Makes `drawn` hold the noise of the interval of simulated time `t`
+    /// and of the one after, for `n` coordinates (what the next sample
+    /// needs, whether it is held or new); draws only what it lacks.
+    pub fn draw_ahead(&self, t: u64, n: usize, drawn: &mut Drawn) {
+        let Some(j) = self.interval(t) else { return };
+        for want in [j, j + 1] {
+            if drawn.slots.iter().any(|(k, v)| *k == Some(want) && v.len() == 2 * n) {
+                continue;
+            }
+            let stale = drawn.slots.iter().position(|(k, _)| *k != Some(j) && *k != Some(j + 1)).unwrap_or(0);
+            let (k, values) = &mut drawn.slots[stale];
+            self.draw(want, n, values);
+            *k = Some(want);
+        }
+    }
+
+    /// [`Self::apply`] with the noise taken from `drawn` when it holds the
+    /// sample's interval (else drawn now, as `apply` does).
+    pub fn apply_drawn(&self, measurement: &StateSample<'_>, sensor: &mut OwnedState, drawn: &Drawn) {
+        let n = measurement.positions().len();
+        let j = self.interval(measurement.sim_time_ns);
+        let Some((_, values)) = drawn.slots.iter().find(|(k, v)| k.is_some() && *k == j && v.len() == 2 * n) else {
+            return self.apply(measurement, sensor);
+        };
+        sensor.copy_from(measurement);
+        let (q, qd) = sensor.values.split_at_mut(n);
+        let (noise_q, noise_qd) = values.split_at(n);
+        if self.position.is_some() {
+            q.iter_mut().zip(noise_q).for_each(|(v, w)| *v += w);
+        }
+        if self.velocity.is_some() {
+            qd.iter_mut().zip(noise_qd).for_each(|(v, w)| *v += w);
+        }
+    }
+}
+
+/// noise-proc's hop: each measurement gets the noise drawn ahead for it,
+/// is stamped and goes out; then the noise of the next sample is drawn.
+#[derive(Debug, Clone)]
+pub struct Injecting {
+    noise: NoiseInjector,
+    drawn: Drawn,
+    /// The last measurement's simulated time and coordinates.
+    last: Option<(u64, usize)>,
+}
+
+impl Injecting {
+    /// The hop of `noise`.
+    pub fn new(noise: NoiseInjector) -> Self {
+        Self { noise, drawn: Drawn::default(), last: None }
+    }
+}
+
+impl Hop<bus::message::StateHeader> for Injecting {
+    fn step(&mut self, measurement: &StateSample<'_>, sensor: &mut OwnedState) -> bool {
+        self.noise.apply_drawn(measurement, sensor, &self.drawn);
+        sensor.stamps.noise_publish_ns = monotonic_ns();
+        self.last = Some((measurement.sim_time_ns, measurement.positions().len()));
+        true
+    }
+
+    fn ahead(&mut self) {
+        if let Some((t, n)) = self.last {
+            self.noise.draw_ahead(t, n, &mut self.drawn);
         }
     }
 }
@@ -207,6 +305,30 @@ mod tests {
     fn same_seed_same_noise_other_seed_other_noise() {
         assert_eq!(standard_normal(1, 2, 3), standard_normal(1, 2, 3));
         assert_ne!(standard_normal(1, 2, 3), standard_normal(2, 2, 3));
+    }
+
+    /// The noise drawn ahead is the noise drawn on the spot, bit for bit,
+    /// whether the next sample is new, held (Ts of 3 ticks), skips an
+    /// interval or goes back, and with one of the two noises off.
+    #[test]
+    fn noise_drawn_ahead_is_the_noise_drawn_on_the_spot() {
+        for (position, velocity) in [(1e-6, 2e-6), (1e-6, 0.0), (0.0, 2e-6)] {
+            let noise = NoiseInjector::new(position, velocity, 3_000_000, 5);
+            let mut drawn = Drawn::default();
+            let (mut ahead, mut spot) = (OwnedState::default(), OwnedState::default());
+            for (k, tick) in [0u64, 1, 2, 3, 4, 9, 10, 2, 11].into_iter().enumerate() {
+                let m = OwnedState::new(k as u64, tick * 1_000_000, &[0.1, -0.0, 3.0], &[1.0, -0.0, 2.0]);
+                noise.apply_drawn(&m.view(), &mut ahead, &drawn);
+                noise.apply(&m.view(), &mut spot);
+                assert_eq!(
+                    ahead.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    spot.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "tick {tick}"
+                );
+                assert_eq!(ahead, spot);
+                noise.draw_ahead(m.header.sim_time_ns, 3, &mut drawn);
+            }
+        }
     }
 
     #[test]

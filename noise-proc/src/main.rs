@@ -10,7 +10,7 @@ use bus::port::{MEASUREMENT, SENSOR};
 use bus::relay::{closing_line, relay};
 use bus::{Bus, nodes, os};
 use clap::Parser;
-use noise_proc::NoiseInjector;
+use noise_proc::{Injecting, NoiseInjector};
 use wire::cli::{Failure, finish};
 
 /// The sensor-noise injector: i.i.d. Gaussian samples of variance P / Ts,
@@ -64,12 +64,8 @@ fn run(args: &Args) -> Result<(), Failure> {
     // Sized as the plant's measurement (noise-proc reads no plant file).
     let values = await_length(&bus, MEASUREMENT, silence.startup).map_err(Failure::failed)?;
     let output = bus.outlet(SENSOR, values).map_err(Failure::failed)?;
-    let relayed = relay((&bus, nodes::PLANT), &input, &output, silence, |measurement, sensor| {
-        noise.apply(measurement, sensor);
-        sensor.stamps.noise_publish_ns = os::monotonic_ns();
-        true
-    })
-    .map_err(Failure::failed)?;
+    let relayed =
+        relay((&bus, nodes::PLANT), &input, &output, silence, Injecting::new(noise)).map_err(Failure::failed)?;
     wire::say!("{}", closing_line("noise-proc", &relayed, start.elapsed()));
     Ok(())
 }

@@ -136,7 +136,7 @@ fn serve<H: Header>(
         let phases = phases::relay(input, output, silence.running, upstream, step).map_err(Failure::failed)?;
         wire::say!("{}", phases.line(name));
     } else {
-        let relayed = relay((bus, SOURCE), input, output, silence, |s, out| {
+        let relayed = relay((bus, SOURCE), input, output, silence, |s: &StateSample<'_>, out: &mut Owned<H>| {
             step(s, out);
             true
         })

@@ -109,6 +109,7 @@ pub fn relay<H: Header>(
             let sending = os::monotonic_ns();
             let sent = output.send(&out.header, &[&out.values]).map(|_| os::monotonic_ns());
             let notified = output.notify().map(|()| os::monotonic_ns());
+            let notified = notified.and_then(|at| output.ready().map(|()| at));
             match (sent, notified) {
                 (Ok(sent), Ok(notified)) if first => {
                     phases.hop(Moments { upstream: upstream(sample), woke, got, sending, sent, notified })
