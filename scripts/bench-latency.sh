@@ -15,21 +15,25 @@
 #
 #   scripts/bench-latency.sh [--rates 1000,2000,5000,10000] [--duration S]
 #       [--repeats N] [--wake-paths futex,fd-poll,timed-wait]
-#       [--placement none|one|split] [--rt] [--out DIR] [--publish docs/NAME.md]
+#       [--placement none|one|split] [--slices chain|kernel] [--rt]
+#       [--out DIR] [--publish docs/NAME.md]
 #
 # --wake-paths: the event concepts and waits to compare (src: bus::wake;
 # default futex, the stack's). --placement puts every run's processes on
 # CPUs (scripts/lib/placement.sh; default: the stack's defaults, one CPU);
-# --rt asks for SCHED_FIFO and mlockall.
+# --slices gives the processes of all three chains the time slices of a
+# stack's placement.slices by role (default chain: the relays ask for
+# shorter slices, so each runs as soon as it is woken); --rt asks for
+# SCHED_FIFO and mlockall.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
 source scripts/lib/placement.sh
-usage() { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
 invocation="scripts/bench-latency.sh $*"
-rates=1000,2000,5000,10000 duration=10 repeats=3 placement= wakes=futex rt= out=out/bench-latency publish=
+rates=1000,2000,5000,10000 duration=10 repeats=3 placement= slices=chain wakes=futex rt= out=out/bench-latency publish=
 while [ $# -gt 0 ]; do
     case "$1" in --rt|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in
@@ -38,6 +42,7 @@ while [ $# -gt 0 ]; do
         --repeats) repeats=$2; shift 2;;
         --wake-paths) wakes=$2; shift 2;;
         --placement) placement=$2; shift 2;;
+        --slices) slices=$2; shift 2;;
         --rt) rt=--rt; shift;;
         --out) out=$2; shift 2;;
         --publish) publish=$2; shift 2;;
@@ -54,25 +59,28 @@ if [ -z "${PDP_BIN:-}" ]; then
     build_stack >/dev/null 2>&1 || build_stack
     PDP_BIN=$BIN
 fi
-why=$(placement_error "${placement:-none}"); [ -z "$why" ] || die "$why" # pdp-stack knows the presets
+why=$(placement_error "${placement:-none}" "$slices"); [ -z "$why" ] || die "$why" # pdp-stack knows the presets
 why=$(wake_paths_error "$wakes"); [ -z "$why" ] || die "$why" # and the wake paths
 IFS=, read -ra wake_list <<< "$wakes"
 mkdir -p "$out"
 rm -f "$out"/*.json "$out"/*.log "$out"/*.rrd
 
 runs_done=0 # names each run's bus domain
-# --cpu of ROLE under placement $1 (empty: unpinned).
-cpu() { local c; c=$(placement_cpu "$1" "$2"); [ -z "$c" ] || echo "--cpu $c"; }
+# --cpu and --slice-us of ROLE under placement $1 (empty: unpinned, the kernel's slice).
+cpu() {
+    local c s
+    c=$(placement_cpu "$1" "$2") s=$(placement_slice "$1" "$3" "$slices")
+    echo "${c:+--cpu $c} ${s:+--slice-us $s}"
+}
 
 # The raw chain: answer and forward first (each creates its input before its
 # output), then the source, which waits for both; all stopped by PID.
 raw() { # raw NAME WAKE PACE RATE SECONDS PLACEMENT
-    local name=$1 domain="bl$$-$((++runs_done))" pids=() status=0 relay clock
+    local name=$1 domain="bl$$-$((++runs_done))" pids=() status=0
     local bus=(--domain "$domain" --wake-path "$2")
-    relay=$(cpu "$6" relay) clock=$(cpu "$6" clock)
-    "$PDP_BIN/raw-chain" "${bus[@]}" $relay answer 2> "$out/$name.answer.log" & pids+=($!)
-    "$PDP_BIN/raw-chain" "${bus[@]}" $relay forward 2> "$out/$name.forward.log" & pids+=($!)
-    "$PDP_BIN/raw-chain" "${bus[@]}" $clock source --pace "$3" --rate "$4" --duration "$5" $rt \
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" relay controller) answer 2> "$out/$name.answer.log" & pids+=($!)
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" relay noise) forward 2> "$out/$name.forward.log" & pids+=($!)
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" clock plant) source --pace "$3" --rate "$4" --duration "$5" $rt \
         --summary "$out/$name.json" 2> "$out/$name.source.log" || status=$?
     for _ in $(seq 50); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
     kill "${pids[@]}" 2>/dev/null || true
@@ -81,20 +89,22 @@ raw() { # raw NAME WAKE PACE RATE SECONDS PLACEMENT
     [ "$status" = 0 ] || { cat "$out/$name.source.log" >&2; exit 1; }
 }
 floor() { # floor NAME PACE RATE SECONDS PLACEMENT
-    local relay; relay=$(placement_cpu "$5" relay)
-    "$PDP_BIN/raw-chain" $(cpu "$5" clock) floor --pace "$2" --rate "$3" --duration "$4" $rt ${relay:+--relay-cpu "$relay"} \
+    local relay forward answer
+    relay=$(placement_cpu "$5" relay) forward=$(placement_slice "$5" noise "$slices") answer=$(placement_slice "$5" controller "$slices")
+    "$PDP_BIN/raw-chain" $(cpu "$5" clock plant) floor --pace "$2" --rate "$3" --duration "$4" $rt ${relay:+--relay-cpu "$relay"} \
+        ${forward:+--relay-slice-us "$forward,$answer"} \
         --summary "$out/$1.json" 2> "$out/$1.source.log" || { cat "$out/$1.source.log" >&2; exit 1; }
 }
 stack() { # stack NAME WAKE MODE RATE SECONDS RECORD PLACEMENT
     "$PDP_BIN/pdp-stack" run stacks/latency.toml --set run.mode="$3" --set run.rate_hz="$4" --set run.duration_s="$5" \
         ${rt:+--set placement.rt=true} --record "$6" --summary "$out/$1.json" --set placement.wake_path="$2" \
-        --set placement.preset="$7" --set run.domain="bl$$-$((++runs_done))" > "$out/$1.log" 2>&1 || { tail -5 "$out/$1.log" >&2; exit 1; }
+        --set placement.preset="$7" --set placement.slices="$slices" --set run.domain="bl$$-$((++runs_done))" > "$out/$1.log" 2>&1 || { tail -5 "$out/$1.log" >&2; exit 1; }
 }
 
 IFS=, read -ra rate_list <<< "$rates"
 nw=${#wake_list[@]}
 runs=$(( ${#rate_list[@]} * repeats * (1 + 2 * nw) + 3 * (1 + 3 * nw) ))
-echo "bench-latency: ${#rate_list[@]} rates x $repeats repeats x (floor, then raw and stack per wake path: $wakes) of $duration s, then lockstep; placement wall $wall_place, lockstep $lockstep_place${rt:+, --rt}: $runs runs, about $(awk -v n="$runs" -v d="$duration" 'BEGIN { printf "%.0f", n * (d + 1.5) / 60 + 0.5 }') min" >&2
+echo "bench-latency: ${#rate_list[@]} rates x $repeats repeats x (floor, then raw and stack per wake path: $wakes) of $duration s, then lockstep; placement wall $wall_place, lockstep $lockstep_place, slices $slices${rt:+, --rt}: $runs runs, about $(awk -v n="$runs" -v d="$duration" 'BEGIN { printf "%.0f", n * (d + 1.5) / 60 + 0.5 }') min" >&2
 for rate in "${rate_list[@]}"; do
     for i in $(seq "$repeats"); do
         step "$rate Hz, repeat $i: floor, then raw chain and stack per wake path ($wakes)"
@@ -117,7 +127,7 @@ done
 {
     echo '```'
     python3 scripts/lib/latency-table.py "$out" "$rates" "$repeats" "$wakes" \
-        "wall placement $wall_place, lockstep placement $lockstep_place${rt:+, rt}"
+        "wall placement $wall_place, lockstep placement $lockstep_place, slices $slices${rt:+, rt}"
     echo '```'
 } > "$out/report.md"
 sed '/^```$/d' "$out/report.md"

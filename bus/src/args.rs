@@ -29,15 +29,24 @@ pub struct BusArgs {
     /// the scheduler puts it.
     #[arg(long, value_name = "LIST")]
     pub cpu: Option<String>,
+    /// Ask the kernel for a time slice of US µs (100 to 100000): a process
+    /// with a shorter slice than the one that wakes it runs at once
+    /// (EEVDF, Linux 6.12 on); default: the kernel's.
+    #[arg(long, value_name = "US")]
+    pub slice_us: Option<u64>,
 }
 
 impl BusArgs {
     /// The validated domain and its wake path; pins the process to
-    /// `--cpu` first, so a bad flag stops it before it joins anything.
+    /// `--cpu` and asks for its `--slice-us` first, so a bad flag stops it
+    /// before it joins anything.
     pub fn domain(&self) -> Result<Domain, Failure> {
         if let Some(list) = &self.cpu {
             let cpus = cpu_list(list, &os::allowed_cpus()).map_err(Failure::Input)?;
             os::pin_to_cpus(&cpus).map_err(|e| Failure::input(format!("--cpu {list}: {e}")))?;
+        }
+        if let Some(us) = self.slice_us {
+            apply_slice("--slice-us", us)?;
         }
         Ok(Domain::new(&self.domain).map_err(Failure::Input)?.with_wake_path(self.wake_path))
     }
@@ -57,6 +66,31 @@ pub fn seconds(flag: &str, s: f64) -> Result<Duration, Failure> {
         return Err(Failure::input(format!("{flag} {s}: must be a positive number of seconds")));
     }
     Ok(Duration::from_secs_f64(s))
+}
+
+/// Asks for a slice of `us` µs (given to `flag`), checked against
+/// [`os::SLICE_US`]; a kernel that keeps its own slice is told on stderr
+/// (the run goes on without).
+pub fn apply_slice(flag: &str, us: u64) -> Result<(), Failure> {
+    match os::request_slice(slice_in_range(flag, us)?) {
+        Ok(got) if got == us => {}
+        Ok(got) => {
+            wire::say!("{flag} {us}: the kernel keeps a slice of {got} us (a custom slice needs Linux 6.12 or later)")
+        }
+        Err(e) => wire::say!("{flag} {us}: refused by the kernel ({e}); running with its slice"),
+    }
+    Ok(())
+}
+
+/// `us`, if it lies in [`os::SLICE_US`] (else the line naming `flag`).
+pub fn slice_in_range(flag: &str, us: u64) -> Result<u64, Failure> {
+    let (least, most) = os::SLICE_US;
+    if !(least..=most).contains(&us) {
+        return Err(Failure::input(format!(
+            "{flag} {us}: must be {least} to {most} us (the kernel's range for a slice)"
+        )));
+    }
+    Ok(us)
 }
 
 /// The CPUs of `--cpu LIST` (numbers and ranges `A-B`, comma-separated),

@@ -102,6 +102,49 @@ pub fn minimize_timer_slack() -> bool {
     unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) == 0 }
 }
 
+/// The shortest and longest slice the kernel lets a task ask for, in µs
+/// (EEVDF clamps `sched_runtime` to 0.1 to 100 ms).
+pub const SLICE_US: (u64, u64) = (100, 100_000);
+
+/// `struct sched_attr` of sched_setattr(2).
+#[repr(C)]
+#[derive(Default)]
+struct SchedAttr {
+    size: u32,
+    policy: u32,
+    flags: u64,
+    nice: i32,
+    priority: u32,
+    runtime_ns: u64,
+    deadline_ns: u64,
+    period_ns: u64,
+    util_min: u32,
+    util_max: u32,
+}
+
+/// Asks the kernel to give this thread (and the threads it starts) a time
+/// slice of `us` µs under its normal policy. Under EEVDF (Linux 6.12 on) a
+/// woken task whose slice is shorter than the running task's preempts it
+/// at once, so a process woken by the one before it in the loop runs
+/// before that one finishes its tick. Returns the slice the kernel
+/// reports afterwards, in µs: an older kernel accepts the call and keeps
+/// its own slice (the caller tells the user). `us` must lie in
+/// [`SLICE_US`]; no privilege is needed.
+pub fn request_slice(us: u64) -> Result<u64, String> {
+    let size = size_of::<SchedAttr>() as u32;
+    let mut attr = SchedAttr { size, policy: libc::SCHED_OTHER as u32, runtime_ns: us * 1000, ..SchedAttr::default() };
+    // SAFETY: pid 0 is this thread; `attr` is a valid sched_attr of `size` bytes.
+    if unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr, 0) } != 0 {
+        return Err(std::io::Error::last_os_error().to_string());
+    }
+    attr = SchedAttr::default();
+    // SAFETY: as above; the kernel writes at most `size` bytes into `attr`.
+    if unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut attr, size, 0) } != 0 {
+        return Err(std::io::Error::last_os_error().to_string());
+    }
+    Ok(attr.runtime_ns / 1000)
+}
+
 /// What `--rt` obtained.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RealtimeReport {

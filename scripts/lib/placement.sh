@@ -20,12 +20,16 @@ wake_paths_error() {
     done
 }
 
-# placement_error NAME: why NAME is not a placement (nothing if it is one);
-# pdp-stack knows the presets ($PDP_BIN: the build's programs).
+# placement_error NAME [SLICES]: why NAME is not a placement, or SLICES
+# not a name of placement.slices (nothing if both are); pdp-stack knows
+# the presets ($PDP_BIN: the build's programs).
 placement_error() {
     local why
-    why=$("$PDP_BIN/pdp-stack" placement "$1" 2>&1 >/dev/null) && return 0
-    echo "--placement ${why#pdp-stack: placement.preset: }"
+    why=$("$PDP_BIN/pdp-stack" placement "$1" --slices "${2:-chain}" 2>&1 >/dev/null) && return 0
+    case "$why" in
+        *placement.slices:*) echo "--slices ${why#pdp-stack: placement.slices: }";;
+        *) echo "--placement ${why#pdp-stack: placement.preset: }";;
+    esac
 }
 
 # cpu_error LIST: why LIST (0, 1, 0,1, 0-1) does not name CPUs of this
@@ -43,6 +47,13 @@ for part in sys.argv[1].split(","):
         if cpu not in allowed:
             sys.exit(print(f"--cpu {sys.argv[1]}: CPU {cpu} does not exist here (this process may use CPUs {have})"))
 PY
+}
+
+# placement_slice NAME ROLE SLICES: the time slice in us that ROLE (plant,
+# noise, controller, recorder) asks for under placement NAME and
+# placement.slices SLICES (empty: the kernel's).
+placement_slice() {
+    "$PDP_BIN/pdp-stack" placement "$1" --slices "$3" | awk -v r="$2" '$1 == r && $3 != "-" { print $3 }'
 }
 
 # placement_cpu NAME ROLE: the CPU list of ROLE (clock, relay, recorder)

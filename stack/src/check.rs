@@ -199,6 +199,9 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
         if let Some(cpus) = placement.cpus(role) {
             args.push(format!("--cpu={cpus}"));
         }
+        if let Some(us) = placement.slice_us(role) {
+            args.push(format!("--slice-us={us}"));
+        }
         Process { role, args }
     };
     let initial = s.plant.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(",");

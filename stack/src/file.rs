@@ -232,6 +232,11 @@ pub struct PlacementSection {
     pub rt: bool,
     /// How the processes wake each other: `futex`, `fd-poll`, `timed-wait`.
     pub wake_path: Option<String>,
+    /// The processes' time slices: `chain` (each process of the loop asks
+    /// for a shorter slice than the one that wakes it, so it runs at once:
+    /// the measured best, docs/latency.md) or `kernel` (the kernel's
+    /// default for all); default `chain`.
+    pub slices: Option<String>,
 }
 
 /// The fields that hold a path (or, for `output.record`, a sink with one).
@@ -347,7 +352,7 @@ fn located(path: &Path, text: &str, e: &toml::de::Error) -> Failure {
 
 /// The fields whose value is text: `--set` takes `placement.cpus=0` or
 /// `run.label=1` as the string, not as a number.
-const TEXT_FIELDS: [&str; 22] = [
+const TEXT_FIELDS: [&str; 23] = [
     "run.mode",
     "run.domain",
     "run.label",
@@ -368,6 +373,7 @@ const TEXT_FIELDS: [&str; 22] = [
     "placement.controller",
     "placement.recorder",
     "placement.wake_path",
+    "placement.slices",
     "hosts.plant",
     "hosts.controller",
 ];

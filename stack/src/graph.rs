@@ -95,7 +95,12 @@ fn on_this_host(stack: &Stack, list: Vec<Service>) -> Vec<Service> {
 fn describe(stack: &Stack, role: Role) -> String {
     let s = &stack.file.stack;
     let cpu = |args: &[String]| {
-        args.iter().find_map(|a| a.strip_prefix("--cpu=")).map_or("any CPU".to_owned(), |c| format!("CPU {c}"))
+        let cpus =
+            args.iter().find_map(|a| a.strip_prefix("--cpu=")).map_or("any CPU".to_owned(), |c| format!("CPU {c}"));
+        match args.iter().find_map(|a| a.strip_prefix("--slice-us=")) {
+            Some(us) => format!("{cpus}, slice {us} us"),
+            None => cpus,
+        }
     };
     let process = stack.process(role).expect("a planned role");
     let what = match role {
@@ -131,7 +136,7 @@ fn describe(stack: &Stack, role: Role) -> String {
             )
         }
     };
-    format!("{:<16} {:<10} {what}", role.program(), cpu(&process.args))
+    format!("{:<16} {:<22} {what}", role.program(), cpu(&process.args))
 }
 
 /// `n thing` or `n things`.

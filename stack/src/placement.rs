@@ -8,6 +8,16 @@
 //!   the loop, on the last;
 //! - `split`: the plant and the recorder on the first CPU, the relays on the
 //!   second.
+//!
+//! And the time slice each asks the kernel for (`--slice-us`), under
+//! `placement.slices`:
+//!
+//! - `chain` (the default): noise-proc 300 µs, controller-proc 100 µs, the
+//!   plant, the recorder and the bridge the kernel's (1.4 ms here). Under
+//!   EEVDF a woken task with a shorter slice than the running one preempts
+//!   it, so each process of the loop runs as soon as the one before it
+//!   notifies, not after that one finishes its tick;
+//! - `kernel`: every process the kernel's default.
 
 use bus::args::cpu_list;
 use bus::os::allowed_cpus;
@@ -57,10 +67,23 @@ impl Role {
 /// The presets' names.
 pub const PRESETS: [&str; 3] = ["none", "one", "split"];
 
-/// The CPU list of each role.
+/// The names of `placement.slices`.
+pub const SLICES: [&str; 2] = ["chain", "kernel"];
+
+/// The slice of `role` under `chain`, µs (`None`: the kernel's).
+fn chain_slice(role: Role) -> Option<u64> {
+    match role {
+        Role::Noise => Some(300),
+        Role::Controller => Some(100),
+        Role::Plant | Role::Recorder | Role::Bridge => None,
+    }
+}
+
+/// The CPU list and time slice of each role.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Placement {
     cpus: [Option<String>; 5],
+    slices: [Option<u64>; 5],
 }
 
 impl Placement {
@@ -99,7 +122,17 @@ impl Placement {
         ];
         let roles = [Role::Plant, Role::Controller, Role::Noise, Role::Recorder, Role::Bridge];
         let cpus = std::array::from_fn(|i| own[i].clone().or_else(|| all.clone()).or_else(|| preset_cpu(roles[i])));
-        Ok(Self { cpus })
+        let slices = match p.slices.as_deref().unwrap_or("chain") {
+            "chain" => roles.map(chain_slice),
+            "kernel" => [None; 5],
+            other => return Err(("placement.slices", format!("{other:?}: use one of {}", SLICES.join(", ")))),
+        };
+        Ok(Self { cpus, slices })
+    }
+
+    /// The time slice `role` asks for, µs (`None`: the kernel's).
+    pub fn slice_us(&self, role: Role) -> Option<u64> {
+        self.slices[role as usize]
     }
 
     /// The CPUs of `role` (`None`: unpinned).

@@ -145,12 +145,31 @@ fn wake_paths_placements_and_cpus_are_checked() {
         let args = ["--domain=t-bad-cpu", "--cpu", "1-0"];
         let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
         refused(program, &args, &format!("{program}: --cpu 1-0: range 1-0 runs backwards"), "");
+        for slice in ["50", "100001"] {
+            let args = ["--domain=t-bad-slice", "--slice-us", slice];
+            let args: Vec<&str> = args.into_iter().chain((program == "raw-chain").then_some("forward")).collect();
+            let want = format!("{program}: --slice-us {slice}: must be 100 to 100000 us");
+            refused(program, &args, &want, "the kernel's range for a slice");
+        }
+    }
+    for (list, want) in [
+        ("300", "--relay-slice-us 300: give two slices in us, forward then answer (300,100)"),
+        ("300,x", "--relay-slice-us 300,x: give two slices"),
+        ("300,99", "--relay-slice-us 99: must be 100 to 100000 us"),
+    ] {
+        refused(
+            "raw-chain",
+            &["floor", "--duration", "0.01", "--relay-slice-us", list],
+            &format!("raw-chain: {want}"),
+            "",
+        );
     }
     for (set, want) in [
         ("placement.preset=spread", "placement.preset: \"spread\": use one of none, one, split"),
         ("placement.wake_path=eventfd", "placement.wake_path: \"eventfd\": use one of futex, fd-poll, timed-wait"),
         ("placement.cpus=9999", "placement.cpus: 9999: CPU 9999 does not exist here"),
         ("placement.plant=1-0", "placement.plant: 1-0: range 1-0 runs backwards"),
+        ("placement.slices=short", "placement.slices: \"short\": use one of chain, kernel"),
     ] {
         let out = launcher_refusing(&[set]);
         let err = String::from_utf8_lossy(&out.stderr);

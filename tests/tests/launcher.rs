@@ -357,28 +357,41 @@ fn a_domain_in_use_is_refused() {
     assert_eq!(done.outcome()["ticks"], 3000);
 }
 
-/// `pdp-stack placement PRESET` (what the latency scripts pin the raw
-/// chains by) gives each process the CPUs a stack of that preset gets.
+/// `pdp-stack placement PRESET --slices NAME` (what the latency scripts
+/// pin the raw chains by) gives each process the CPUs and slice a stack of
+/// that preset and slices gets.
 #[test]
 fn the_placement_command_agrees_with_the_stacks_placement() {
     let file = root().join("stacks/cart-pdp.toml").display().to_string();
-    for preset in ["none", "one", "split"] {
-        let (code, out, err) = pdp(&["placement", preset]);
+    for (preset, slices) in [("none", "chain"), ("one", "chain"), ("split", "chain"), ("one", "kernel")] {
+        let (code, out, err) = pdp(&["placement", preset, "--slices", slices]);
         assert_eq!(code, Some(0), "{err}");
-        let set = format!("placement.preset={preset}");
-        let (code, graph, err) = pdp(&["graph", &file, "--set", &set]);
+        let sets = [format!("placement.preset={preset}"), format!("placement.slices={slices}")];
+        let (code, graph, err) = pdp(&["graph", &file, "--set", &sets[0], "--set", &sets[1]]);
         assert_eq!(code, Some(0), "{err}");
         for (role, program) in [("plant", "plant-proc"), ("controller", "controller-proc"), ("noise", "noise-proc")] {
-            let cpus = out.lines().find_map(|l| l.strip_prefix(&format!("{role} "))).expect(&out);
-            let want = if cpus == "-" { "any CPU".to_owned() } else { format!("CPU {cpus}") };
+            let line = out.lines().find_map(|l| l.strip_prefix(&format!("{role} "))).expect(&out);
+            let (cpus, slice) = line.split_once(' ').expect(line);
+            let mut want = if cpus == "-" { "any CPU".to_owned() } else { format!("CPU {cpus}") };
+            if slice != "-" {
+                want += &format!(", slice {slice} us");
+            }
             let line = graph.lines().find(|l| l.trim_start().starts_with(program)).expect(&graph);
-            assert!(line.contains(&want), "{preset}: {role} {cpus}, but the stack's graph says {line:?}");
+            assert!(
+                line.contains(&format!("{want} ")),
+                "{preset}: {role} {cpus} {slice}, but the stack's graph says {line:?}"
+            );
         }
         assert_eq!(out.lines().count(), 4, "{out}");
     }
+    let (_, chain, _) = pdp(&["placement", "one"]);
+    assert_eq!(chain, "plant 0 -\ncontroller 0 100\nnoise 0 300\nrecorder 1 -\n", "the default: slices chain");
     let (code, _, err) = pdp(&["placement", "spread"]);
     assert_eq!(code, Some(2));
     assert_eq!(err.trim_end(), "pdp-stack: placement.preset: \"spread\": use one of none, one, split");
+    let (code, _, err) = pdp(&["placement", "one", "--slices", "short"]);
+    assert_eq!(code, Some(2));
+    assert_eq!(err.trim_end(), "pdp-stack: placement.slices: \"short\": use one of chain, kernel");
 }
 
 /// Samples are sized by the plant, so a large plant can need more shared

@@ -74,13 +74,17 @@ enum Action {
         #[arg(long)]
         dot: bool,
     },
-    /// Print the CPUs of each process under a placement preset (none,
-    /// one, split; default one), one `ROLE CPUS` line each (`-`: unpinned):
-    /// what a stack gets, for scripts that start processes themselves.
+    /// Print the CPUs and time slice of each process under a placement
+    /// preset (none, one, split; default one), one `ROLE CPUS SLICE_US`
+    /// line each (`-`: unpinned, the kernel's slice): what a stack gets,
+    /// for scripts that start processes themselves.
     Placement {
         /// The preset.
         #[arg(default_value = "one")]
         preset: String,
+        /// The slices (`placement.slices`): chain or kernel.
+        #[arg(long, default_value = "chain", value_name = "NAME")]
+        slices: String,
     },
     /// List the domains on this machine and their processes.
     Ps {
@@ -152,12 +156,14 @@ fn act(action: Action) -> Result<i32, Failure> {
             print!("{}", if dot { graph::dot(&stack) } else { graph::text(&stack) });
             Ok(0)
         }
-        Action::Placement { preset } => {
-            let section = PlacementSection { preset: Some(preset), ..PlacementSection::default() };
+        Action::Placement { preset, slices } => {
+            let section =
+                PlacementSection { preset: Some(preset), slices: Some(slices), ..PlacementSection::default() };
             let placement =
                 Placement::of(&section).map_err(|(field, why)| Failure::input(format!("{field}: {why}")))?;
             for role in [Role::Plant, Role::Controller, Role::Noise, Role::Recorder] {
-                println!("{} {}", role.name(), placement.cpus(role).as_deref().unwrap_or("-"));
+                let slice = placement.slice_us(role).map_or("-".to_owned(), |us| us.to_string());
+                println!("{} {} {slice}", role.name(), placement.cpus(role).as_deref().unwrap_or("-"));
             }
             Ok(0)
         }

@@ -7,7 +7,7 @@
 
 use std::time::Duration;
 
-use bus::args::cpu_list;
+use bus::args::{apply_slice, cpu_list, slice_in_range};
 use bus::futex::PAYLOAD_WORDS;
 use bus::futex::{SharedHops, fork, wait_child};
 use bus::message::{command_bytes, state_bytes};
@@ -66,22 +66,26 @@ fn relay(hops: &SharedHops, (from, to): (usize, usize), words: usize, phases: Op
 /// `--cpu` pinned this process: [`relay_cpus`]).
 pub fn run(args: &SourceArgs, relay_cpus: Option<Vec<usize>>) -> Result<(), Failure> {
     let ticks = ticks(args)?;
+    let slices = relay_slices(args)?;
     if ticks >= u64::from(STOP) {
         return Err(Failure::input(format!("--duration {}: too many ticks for the floor's counters", args.duration)));
     }
     let hops = SharedHops::new(3).map_err(Failure::failed)?;
-    let child = |(from, to), words, name| {
+    let child = |(from, to), words, name, slice: Option<u64>| {
         if let Some(cpus) = &relay_cpus
             && let Err(e) = os::pin_to_cpus(cpus)
         {
             wire::say!("{name}: --relay-cpu: {e}");
             return 1;
         }
+        if let Some(us) = slice {
+            let _ = apply_slice("--relay-slice-us", us); // in range: checked before the fork
+        }
         relay(&hops, (from, to), words, args.phases.then_some(name))
     };
     let children = [
-        fork(|| child((0, 1), words(state_bytes(crate::DOF)), "floor-forward")).map_err(Failure::failed)?,
-        fork(|| child((1, 2), words(command_bytes(1)), "floor-answer")).map_err(Failure::failed)?,
+        fork(|| child((0, 1), words(state_bytes(crate::DOF)), "floor-forward", slices[0])).map_err(Failure::failed)?,
+        fork(|| child((1, 2), words(command_bytes(1)), "floor-answer", slices[1])).map_err(Failure::failed)?,
     ];
     prepare(args);
     let mut stats = RunStats::new(2, 1, 0);
@@ -154,6 +158,16 @@ fn lockstep(hops: &SharedHops, stats: &mut RunStats, ticks: u64) -> Result<(u64,
         stats.command(k, back.latest().1.saturating_sub(sent), false);
     }
     Ok((0, 0))
+}
+
+/// The slices of `--relay-slice-us FORWARD,ANSWER` in µs, each checked.
+fn relay_slices(args: &SourceArgs) -> Result<[Option<u64>; 2], Failure> {
+    const FLAG: &str = "--relay-slice-us";
+    let Some(list) = &args.relay_slice_us else { return Ok([None, None]) };
+    let bad = || Failure::input(format!("{FLAG} {list}: give two slices in us, forward then answer (300,100)"));
+    let (forward, answer) = list.split_once(',').ok_or_else(bad)?;
+    let us = |s: &str| s.trim().parse::<u64>().map_err(|_| bad()).and_then(|us| slice_in_range(FLAG, us));
+    Ok([Some(us(forward)?), Some(us(answer)?)])
 }
 
 /// The CPUs of `--relay-cpu`, checked against the CPUs this process may use

@@ -39,6 +39,11 @@ pub struct SourceArgs {
     /// source; the iceoryx2 relays take their own `--cpu`).
     #[arg(long, value_name = "LIST")]
     pub relay_cpu: Option<String>,
+    /// `floor` only: the time slices of its forked relays, forward then
+    /// answer, in µs (`300,100`), as `--slice-us` asks for the iceoryx2
+    /// relays'; default: the kernel's.
+    #[arg(long, value_name = "US,US")]
+    pub relay_slice_us: Option<String>,
 }
 
 /// What `--summary` holds: plant-proc's timing block and miss counts.
@@ -151,7 +156,7 @@ fn publish(ends: &mut Ends, k: u64) -> Result<(), Failure> {
     if let Some(phases) = &mut ends.phases {
         phases.output(sending, sent, os::monotonic_ns());
     }
-    Ok(())
+    ends.samples.ready().map_err(Failure::failed)
 }
 
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
