@@ -231,3 +231,22 @@ pub fn usage() -> Usage {
         involuntary_switches: ru.ru_nivcsw as u64,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// The kernel's own account of a thread's slice (`se.slice` in
+    /// /proc/thread-self/sched, in ns) is what [`super::request_slice`]
+    /// asked for and reported (Linux 6.12 on, as on this machine).
+    #[test]
+    fn a_requested_slice_is_the_threads_slice() {
+        let (got, slice) = std::thread::spawn(|| {
+            let got = super::request_slice(300).expect("sched_setattr");
+            let sched = std::fs::read_to_string("/proc/thread-self/sched").expect("/proc/thread-self/sched");
+            let line = sched.lines().find(|l| l.starts_with("se.slice")).expect("se.slice").to_owned();
+            (got, line.rsplit(' ').next().and_then(|v| v.parse::<u64>().ok()).expect(&line))
+        })
+        .join()
+        .expect("thread");
+        assert_eq!((got, slice), (300, 300_000));
+    }
+}

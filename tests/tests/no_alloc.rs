@@ -12,9 +12,10 @@ use stack_tests::reference::root;
 
 use bus::message::{OwnedCommand, OwnedState, StateHeader};
 use bus::port::MEASUREMENT;
+use bus::relay::Hop;
 use bus::{Bus, Domain, WakePath};
 use controller_proc::{Controller, Velocity};
-use noise_proc::NoiseInjector;
+use noise_proc::{Injecting, NoiseInjector};
 use plant_proc::policy::PolicyConfig;
 use plant_proc::run::{Keep, Run};
 use plant_proc::sim::PlantSim;
@@ -70,7 +71,7 @@ fn the_per_tick_steps_do_not_allocate() {
         let file = ControllerFile::load(&root().join(format!("controllers/{controller}.toml"))).expect("controller");
         let law = ControlLaw::new(&file, 1000.0, DelayRounding::Refuse).expect("law");
         let mut ctl = Controller::new(velocity.apply(law).expect("LQR").saturating(Some(100.0)));
-        let noise = NoiseInjector::new(1e-9, 1e-9, 1_000_000, 7);
+        let mut noise = Injecting::new(NoiseInjector::new(1e-9, 1e-9, 1_000_000, 7));
         let plant = plant(name);
         let (n, m) = (plant.dof(), plant.inputs());
         let sim = PlantSim::new(plant, &vec![0.05; n], 1000, 2);
@@ -90,7 +91,8 @@ fn the_per_tick_steps_do_not_allocate() {
             (OwnedState::default(), OwnedState::default(), OwnedCommand::default());
         let mut tick = |run: &mut Run| {
             run.measure(&mut measurement);
-            noise.apply(&measurement.view(), &mut sensor);
+            assert!(noise.step(&measurement.view(), &mut sensor), "a sensor sample");
+            noise.ahead(); // the next sample's noise, as noise-proc draws it
             assert!(ctl.step(&sensor.view(), &mut command), "a command");
             let k = command.seq;
             run.stats_mut().woke(20_000);
@@ -118,12 +120,15 @@ fn the_per_tick_steps_do_not_allocate() {
 /// Publishing makes exactly one allocation per sample, inside iceoryx2
 /// 0.10: every loan wraps the chunk's shared state in a new `Arc`
 /// (`port/details/chunk_mut_shared_state.rs`, `ChunkMutSharedState::new`),
-/// and `send_copy` loans too. The test pins that count, so a change either
+/// and `send_copy` loans too; the outlet loans the next sample as it
+/// publishes one (`Outlet::ready`). A message shorter than its outlet's
+/// length (made for 6, sent with 4) gives that sample back and loans one
+/// of its own length: two. The test pins those counts, so a change either
 /// way is seen.
 #[test]
 fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
     for wake in [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait] {
-        for (made_for, dof) in [(4, 2), (400, 200)] {
+        for (made_for, dof) in [(4, 2), (6, 2), (400, 200)] {
             let name = format!("t{}-noalloc-{}-{dof}", std::process::id(), wake.name());
             let domain = Domain::new(&name).expect("domain").with_wake_path(wake);
             let (seen, publish, receive) = {
@@ -156,11 +161,12 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             };
             // Clean up first, so that a failing assertion leaves nothing behind.
             let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
-            let case = format!("{wake:?}, {dof} coordinates");
+            let case = format!("{wake:?}, {dof} coordinates, outlet for {made_for}");
             assert!(left.is_empty(), "{case}: {left:?}");
             assert_eq!(seen, (0..1100).sum::<u64>(), "{case}: every sample arrived");
             assert_eq!(receive, 0, "{case}: waiting and draining allocated {receive} times in 1000 rounds");
-            assert_eq!(publish, 1000, "{case}: publishing: {publish} allocations for 1000 samples (one per loan)");
+            let loans = if made_for == 2 * dof { 1000 } else { 2000 };
+            assert_eq!(publish, loans, "{case}, outlet for {made_for}: {publish} allocations for 1000 samples");
         }
     }
 }
