@@ -120,6 +120,8 @@ fn flags_of_the_launcher_and_the_domain_tool() {
             vec!["--placement", "spread"],
             "bench-latency: --placement \"spread\": use one of none, one, split",
         ),
+        ("bench-latency.sh", vec!["--slices", "short"], "bench-latency: --slices \"short\": use one of chain, kernel"),
+        ("hop-phases.sh", vec!["--slices", "short"], "hop-phases: --slices \"short\": use one of chain, kernel"),
         (
             "bench-latency.sh",
             vec!["--wake-paths", "futex,poll"],
