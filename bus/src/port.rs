@@ -349,11 +349,12 @@ impl<H: Header> Outlet<H> {
     /// Writes `header` and the values (the `parts` one after the other)
     /// into shared memory, sends them and wakes the listeners, then loans
     /// the next message's sample ([`Self::ready`]); returns how many
-    /// subscribers received it.
+    /// subscribers received it. The loan ahead is a head start only: if it
+    /// fails, the next send loans for itself and reports what it meets.
     pub fn publish(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
         let delivered = self.send(header, parts)?;
         self.notify()?;
-        self.ready()?;
+        let _ = self.ready();
         Ok(delivered)
     }
 
