@@ -13,10 +13,13 @@
 //! `placement.slices`:
 //!
 //! - `chain` (the default): noise-proc 300 µs, controller-proc 100 µs, the
-//!   plant, the recorder and the bridge the kernel's (1.4 ms here). Under
-//!   EEVDF a woken task with a shorter slice than the running one preempts
-//!   it, so each process of the loop runs as soon as the one before it
-//!   notifies, not after that one finishes its tick;
+//!   recorder 500 µs, the plant and the bridge the kernel's (1.4 ms here).
+//!   Under EEVDF a woken task with a shorter slice than the running one
+//!   preempts it, so each process of the loop runs as soon as the one
+//!   before it notifies, not after that one finishes its tick; and the
+//!   recorder, waking every few milliseconds to drain, runs before the
+//!   kernel's-slice work that shares its CPU (a lockstep run fills its
+//!   buffers in about 20 ms);
 //! - `kernel`: every process the kernel's default.
 
 use bus::args::cpu_list;
@@ -75,7 +78,8 @@ fn chain_slice(role: Role) -> Option<u64> {
     match role {
         Role::Noise => Some(300),
         Role::Controller => Some(100),
-        Role::Plant | Role::Recorder | Role::Bridge => None,
+        Role::Recorder => Some(500),
+        Role::Plant | Role::Bridge => None,
     }
 }
 

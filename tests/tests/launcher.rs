@@ -343,7 +343,9 @@ fn run_stack_refuses_a_negative_rate_before_anything_starts() {
 #[test]
 fn a_domain_in_use_is_refused() {
     let first = launch(&Scenario::pendulum_pdp(3.0), "wall", &[]);
-    running("plant-proc", &first.domain);
+    // The launcher starts noise-proc once plant-proc has joined the domain,
+    // so from then on the domain is in use.
+    running("noise-proc", &first.domain);
     let file = first.dir.join("second.toml");
     std::fs::write(&file, stack_file(&Scenario::pendulum_pdp(1.0), "lockstep", &first.domain, &first.dir))
         .expect("stack file");
@@ -385,7 +387,7 @@ fn the_placement_command_agrees_with_the_stacks_placement() {
         assert_eq!(out.lines().count(), 4, "{out}");
     }
     let (_, chain, _) = pdp(&["placement", "one"]);
-    assert_eq!(chain, "plant 0 -\ncontroller 0 100\nnoise 0 300\nrecorder 1 -\n", "the default: slices chain");
+    assert_eq!(chain, "plant 0 -\ncontroller 0 100\nnoise 0 300\nrecorder 1 500\n", "the default: slices chain");
     let (code, _, err) = pdp(&["placement", "spread"]);
     assert_eq!(code, Some(2));
     assert_eq!(err.trim_end(), "pdp-stack: placement.preset: \"spread\": use one of none, one, split");
