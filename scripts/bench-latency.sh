@@ -66,10 +66,11 @@ mkdir -p "$out"
 rm -f "$out"/*.json "$out"/*.log "$out"/*.rrd
 
 runs_done=0 # names each run's bus domain
-# --cpu and --slice-us of ROLE under placement $1 (empty: unpinned, the kernel's slice).
+# --cpu and --slice-us of ROLE (plant, noise, controller) under placement
+# $1 (empty: unpinned, the kernel's slice).
 cpu() {
     local c s
-    c=$(placement_cpu "$1" "$2") s=$(placement_slice "$1" "$3" "$slices")
+    c=$(placement_cpu "$1" "$2") s=$(placement_slice "$1" "$2" "$slices")
     echo "${c:+--cpu $c} ${s:+--slice-us $s}"
 }
 
@@ -78,9 +79,9 @@ cpu() {
 raw() { # raw NAME WAKE PACE RATE SECONDS PLACEMENT
     local name=$1 domain="bl$$-$((++runs_done))" pids=() status=0
     local bus=(--domain "$domain" --wake-path "$2")
-    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" relay controller) answer 2> "$out/$name.answer.log" & pids+=($!)
-    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" relay noise) forward 2> "$out/$name.forward.log" & pids+=($!)
-    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" clock plant) source --pace "$3" --rate "$4" --duration "$5" $rt \
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" controller) answer 2> "$out/$name.answer.log" & pids+=($!)
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" noise) forward 2> "$out/$name.forward.log" & pids+=($!)
+    "$PDP_BIN/raw-chain" "${bus[@]}" $(cpu "$6" plant) source --pace "$3" --rate "$4" --duration "$5" $rt \
         --summary "$out/$name.json" 2> "$out/$name.source.log" || status=$?
     for _ in $(seq 50); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
     kill "${pids[@]}" 2>/dev/null || true
@@ -91,7 +92,7 @@ raw() { # raw NAME WAKE PACE RATE SECONDS PLACEMENT
 floor() { # floor NAME PACE RATE SECONDS PLACEMENT
     local relay forward answer
     relay=$(placement_cpu "$5" relay) forward=$(placement_slice "$5" noise "$slices") answer=$(placement_slice "$5" controller "$slices")
-    "$PDP_BIN/raw-chain" $(cpu "$5" clock plant) floor --pace "$2" --rate "$3" --duration "$4" $rt ${relay:+--relay-cpu "$relay"} \
+    "$PDP_BIN/raw-chain" $(cpu "$5" plant) floor --pace "$2" --rate "$3" --duration "$4" $rt ${relay:+--relay-cpu "$relay"} \
         ${forward:+--relay-slice-us "$forward,$answer"} \
         --summary "$out/$1.json" 2> "$out/$1.source.log" || { cat "$out/$1.source.log" >&2; exit 1; }
 }

@@ -37,7 +37,13 @@ impl BandLimitedNoise {
 
     /// The noise of `channel` at simulated time `sim_time_ns`.
     pub fn at(&self, channel: u64, sim_time_ns: u64) -> f64 {
-        self.sigma * standard_normal(self.seed, channel, sim_time_ns / self.sample_time_ns)
+        self.in_interval(channel, sim_time_ns / self.sample_time_ns)
+    }
+
+    /// The noise of `channel` over hold interval `j` (simulated times
+    /// `j Ts` up to `(j + 1) Ts`).
+    pub fn in_interval(&self, channel: u64, j: u64) -> f64 {
+        self.sigma * standard_normal(self.seed, channel, j)
     }
 }
 
@@ -128,7 +134,7 @@ impl NoiseInjector {
         for (noise, channel) in
             [(&self.position, position_channel as fn(usize) -> u64), (&self.velocity, velocity_channel)]
         {
-            let draw = |i| noise.as_ref().map_or(0.0, |noise| noise.sigma * standard_normal(noise.seed, channel(i), j));
+            let draw = |i| noise.as_ref().map_or(0.0, |noise| noise.in_interval(channel(i), j));
             values.extend((0..n).map(draw));
         }
     }
