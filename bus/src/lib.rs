@@ -4,6 +4,7 @@
 //!
 //! - [`message`]: the message types: `#[repr(C)]` headers and values sized by the plant.
 //! - [`port`]: the topics and their two ends, [`Outlet`] and [`Inlet`].
+//! - [`board`]: the newest message of a control topic, for the loop's hops.
 //! - [`wake`]: how the processes wake each other ([`WakePath`]), and
 //!   [`futex_event`], the futex wake-up as an iceoryx2 event concept.
 //! - [`Domain`]: `--domain NAME`, the iceoryx2 prefix that keeps stacks apart.
@@ -15,6 +16,7 @@
 //! - [`relay`]: the loop of a process between two topics.
 
 pub mod args;
+pub mod board;
 pub mod cleanup;
 mod domain;
 pub mod futex;

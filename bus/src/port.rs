@@ -1,8 +1,13 @@
 //! Topics, and the two ends of one: an [`Outlet`] publishes then notifies; an
 //! [`Inlet`] blocks on the notification, then drains its subscriber
-//! ("publish, then notify"; nobody busy-polls). The event concept under
-//! them, and how the inlet sleeps, is the domain's [`WakePath`]: each end
-//! holds the iceoryx2 ports of that concept's service type.
+//! ("publish, then notify"; nobody busy-polls). A control topic (the loop's
+//! measurement, sensor sample and command) also keeps its newest message on
+//! a [`super::board`], which the loop's own inlets ([`Bus::latest`]) read:
+//! its outlet writes the board and wakes them first, then sends the
+//! stream's sample and wakes the stream's listeners (two event services).
+//! The event concept under them, and how the inlet sleeps, is the domain's
+//! [`WakePath`]: each end holds the iceoryx2 ports of that concept's
+//! service type.
 //!
 //! Every topic carries a [`Header`] and a slice of `f64` values (iceoryx2's
 //! slice payloads with a user header): an outlet is created for a length
@@ -18,7 +23,7 @@ use std::cell::{Cell, RefCell};
 use std::fmt::Debug;
 use std::marker::PhantomData;
 use std::mem::MaybeUninit;
-use std::time::Duration;
+use std::rc::Rc;
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -28,12 +33,14 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::Service;
 use iceoryx2::service::attribute::AttributeVerifier;
+use iceoryx2::service::dynamic_config::publish_subscribe::PublisherDetails;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use super::board::{self, Write};
 use super::futex_event::FutexService;
-use super::message::{CommandHeader, Header, Message, PlantEvent, StateHeader};
+use super::message::{CommandHeader, Header, PlantEvent, StateHeader};
 use super::wake::WakePath;
-use super::{BusError, Domain, nodes, os};
+use super::{BusError, Domain, nodes};
 
 /// A stream: a publish-subscribe service and its event service of the same
 /// name.
@@ -41,6 +48,8 @@ use super::{BusError, Domain, nodes, os};
 pub struct Topic<T> {
     /// The service name.
     pub name: &'static str,
+    /// Whether its outlets keep the newest message on a board.
+    board: bool,
     payload: PhantomData<T>,
 }
 
@@ -51,18 +60,22 @@ impl<T> Clone for Topic<T> {
 }
 impl<T> Copy for Topic<T> {}
 
-const fn topic<T>(name: &'static str) -> Topic<T> {
-    Topic { name, payload: PhantomData }
+const fn topic<T>(name: &'static str, board: bool) -> Topic<T> {
+    Topic { name, board, payload: PhantomData }
 }
 
 /// The plant's true state, every tick.
-pub const MEASUREMENT: Topic<StateHeader> = topic("pdp/plant/measurement");
+pub const MEASUREMENT: Topic<StateHeader> = topic("pdp/plant/measurement", true);
 /// The sensor sample (measurement plus noise).
-pub const SENSOR: Topic<StateHeader> = topic("pdp/noise/sensor");
+pub const SENSOR: Topic<StateHeader> = topic("pdp/noise/sensor", true);
 /// The controller's command.
-pub const COMMAND: Topic<CommandHeader> = topic("pdp/controller/command");
+pub const COMMAND: Topic<CommandHeader> = topic("pdp/controller/command", true);
 /// Plant events (deadline misses, end of run).
-pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events");
+pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events", false);
+
+/// The event service of a topic's stream listeners, beside the one of its
+/// control path (named as the topic).
+const STREAM: &str = "/stream";
 
 /// The largest subscriber buffer any port may ask for (the recorder's).
 pub const MAX_BUFFER: usize = 1024;
@@ -84,10 +97,13 @@ pub fn outlet_bytes<H: Header>(values: usize) -> usize {
 
 /// A topic's data service and its event service.
 type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortFactory<S>);
-/// The ports of an outlet, and of an inlet, of service type `S`.
-type SendingPorts<S, H> = (Publisher<S, [f64], H>, Notifier<S>);
+/// The ports of an outlet (the publisher, the control path's notifier, the
+/// stream's), and of an inlet, of service type `S`.
+type SendingPorts<S, H> = (Publisher<S, [f64], H>, Notifier<S>, Notifier<S>);
+/// An outlet's ports and its board.
+type OutletParts<S, H> = (SendingPorts<S, H>, Option<Box<dyn Write<H>>>);
 type ReceivingPorts<S, H> = (Subscriber<S, [f64], H>, Listener<S>);
-/// A sample loaned ahead of its message ([`Outlet::ready`]).
+/// A sample loaned ahead of its message ([`Outlet::follow`]).
 type Spare<S, H> = RefCell<Option<SampleMutUninit<S, [MaybeUninit<f64>], H>>>;
 
 /// One process's attachment to a domain: an iceoryx2 node of the service
@@ -97,9 +113,10 @@ pub struct Bus {
     domain: Domain,
 }
 
+/// A node is shared with the inlets that open their board later.
 enum AnyNode {
-    Socket(Node<ipc::Service>),
-    Futex(Node<FutexService>),
+    Socket(Rc<Node<ipc::Service>>),
+    Futex(Rc<Node<FutexService>>),
 }
 
 impl Bus {
@@ -121,9 +138,9 @@ impl Bus {
             .signal_handling_mode(SignalHandlingMode::Disabled);
         let created = |e| BusError::new("create node", e);
         let node = match domain.wake_path() {
-            WakePath::Futex => AnyNode::Futex(builder.create::<FutexService>().map_err(created)?),
+            WakePath::Futex => AnyNode::Futex(Rc::new(builder.create::<FutexService>().map_err(created)?)),
             WakePath::FdPoll | WakePath::TimedWait => {
-                AnyNode::Socket(builder.create::<ipc::Service>().map_err(created)?)
+                AnyNode::Socket(Rc::new(builder.create::<ipc::Service>().map_err(created)?))
             }
         };
         if !dead.is_empty() {
@@ -146,24 +163,72 @@ impl Bus {
     }
 
     /// The publishing end of `topic`, for messages of up to `values` values
-    /// (a longer one is refused).
+    /// (a longer one is refused); of a control topic, with its board.
     pub fn outlet<H: Header>(&self, topic: Topic<H>, values: usize) -> Result<Outlet<H>, BusError> {
-        let ends = match &self.node {
-            AnyNode::Socket(node) => OutletEnds::Socket(outlet_ends(&self.domain, node, topic, values)?, None.into()),
-            AnyNode::Futex(node) => OutletEnds::Futex(outlet_ends(&self.domain, node, topic, values)?, None.into()),
+        fn ends<S: Service + 'static, H: Header>(
+            domain: &Domain,
+            node: &Node<S>,
+            topic: Topic<H>,
+            values: usize,
+        ) -> Result<OutletParts<S, H>, BusError> {
+            let ports = outlet_ends(domain, node, topic, values)?;
+            let board = if topic.board { board::writer(node, topic.name, values)? } else { None };
+            Ok((ports, board))
+        }
+        let (ends, board) = match &self.node {
+            AnyNode::Socket(node) => {
+                let (ports, board) = ends(&self.domain, node, topic, values)?;
+                (OutletEnds::Socket(ports, None.into()), board)
+            }
+            AnyNode::Futex(node) => {
+                let (ports, board) = ends(&self.domain, node, topic, values)?;
+                (OutletEnds::Futex(ports, None.into()), board)
+            }
         };
-        Ok(Outlet { ends, topic, values })
+        Ok(Outlet { ends, board, topic, values })
     }
 
-    /// The receiving end of `topic`, keeping up to `buffer` unread samples
-    /// (the oldest is overwritten when full; [`MAX_BUFFER`] at most).
+    /// The receiving end of `topic`'s stream: every sample, keeping up to
+    /// `buffer` unread ones (the oldest is overwritten when full;
+    /// [`MAX_BUFFER`] at most). It wakes when a sample was sent.
     pub fn inlet<H: Header>(&self, topic: Topic<H>, buffer: usize) -> Result<Inlet<H>, BusError> {
+        self.inlet_of(topic, buffer, false)
+    }
+
+    /// The loop's receiving end of a control topic: it wakes when the
+    /// newest message is on the topic's board and drains that one only
+    /// (a process a tick behind skips to the newest); it drains the stream
+    /// instead if the outlet keeps no board (a message longer than any
+    /// slot, [`board::CLASSES`]). Its subscriber (of `buffer`) stays, so
+    /// the handshake counts it.
+    pub fn latest<H: Header>(&self, topic: Topic<H>, buffer: usize) -> Result<Inlet<H>, BusError> {
+        self.inlet_of(topic, buffer, topic.board)
+    }
+
+    fn inlet_of<H: Header>(&self, topic: Topic<H>, buffer: usize, latest: bool) -> Result<Inlet<H>, BusError> {
         let buffer = buffer.clamp(1, MAX_BUFFER);
-        let ends = match &self.node {
-            AnyNode::Socket(node) => InletEnds::Socket(inlet_ends(&self.domain, node, topic, buffer)?),
-            AnyNode::Futex(node) => InletEnds::Futex(inlet_ends(&self.domain, node, topic, buffer)?),
+        /// The board of the live publisher: opened now if there is one,
+        /// and a way to find it again.
+        fn board_of<S: Service + 'static, H: Header>(domain: &Domain, node: &Rc<Node<S>>, topic: Topic<H>) -> Board<H> {
+            let (domain, node) = (domain.clone(), Rc::clone(node));
+            let find = move |current, seen| {
+                let writers = live_publishers(&domain, &node, topic, |p| p.node_id).ok()?;
+                board::reader(&node, topic.name, &writers, current, seen)
+            };
+            Board::Latest { read: find(None, true), find: Box::new(find) }
+        }
+        let (ends, board) = match &self.node {
+            AnyNode::Socket(node) => (
+                InletEnds::Socket(inlet_ends(&self.domain, node, topic, buffer, latest)?),
+                if latest { board_of(&self.domain, node, topic) } else { Board::Stream },
+            ),
+            AnyNode::Futex(node) => (
+                InletEnds::Futex(inlet_ends(&self.domain, node, topic, buffer, latest)?),
+                if latest { board_of(&self.domain, node, topic) } else { Board::Stream },
+            ),
         };
-        Ok(Inlet { ends, topic, wake: self.domain.wake_path(), consumed: Cell::new(false) })
+        let wake = self.domain.wake_path();
+        Ok(Inlet { ends, board: RefCell::new(board), topic, wake, consumed: Cell::new(false), woken: Cell::new(false) })
     }
 
     /// The slice length each publisher of `topic` of a live process was
@@ -171,25 +236,9 @@ impl Bus {
     /// publisher's segment grew), in no particular order. A dead process's
     /// publisher, not yet cleaned up, is left out.
     pub fn publisher_lengths<H: Header>(&self, topic: Topic<H>) -> Result<Vec<usize>, BusError> {
-        fn list<S: Service, H: Header>(
-            domain: &Domain,
-            node: &Node<S>,
-            topic: Topic<H>,
-        ) -> Result<Vec<usize>, BusError> {
-            let (data, _) = services(domain, node, topic)?;
-            let alive = nodes::alive_ids(domain)?;
-            let mut lengths = Vec::new();
-            data.dynamic_config().list_publishers(|p| {
-                if alive.contains(&p.node_id) {
-                    lengths.push(p.max_slice_len);
-                }
-                iceoryx2::prelude::CallbackProgression::Continue
-            });
-            Ok(lengths)
-        }
         match &self.node {
-            AnyNode::Socket(node) => list(&self.domain, node, topic),
-            AnyNode::Futex(node) => list(&self.domain, node, topic),
+            AnyNode::Socket(node) => live_publishers(&self.domain, node, topic, |p| p.max_slice_len),
+            AnyNode::Futex(node) => live_publishers(&self.domain, node, topic, |p| p.max_slice_len),
         }
     }
 
@@ -211,6 +260,26 @@ impl Bus {
     }
 }
 
+/// `what` of each publisher of `topic` in a live process.
+fn live_publishers<S: Service, H: Header, T>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<H>,
+    what: impl Fn(&PublisherDetails) -> T,
+) -> Result<Vec<T>, BusError> {
+    let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
+    let data = data_service(node, topic, &name)?;
+    let alive = nodes::alive_ids(domain)?;
+    let mut found = Vec::new();
+    data.dynamic_config().list_publishers(|p| {
+        if alive.contains(&p.node_id) {
+            found.push(what(p));
+        }
+        iceoryx2::prelude::CallbackProgression::Continue
+    });
+    Ok(found)
+}
+
 /// The attribute of each event service that names its concept.
 const CONCEPT: &str = "pdp-wake-concept";
 
@@ -220,8 +289,25 @@ fn services<S: Service, H: Header>(
     topic: Topic<H>,
 ) -> Result<Services<S, H>, BusError> {
     let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
-    let data = node
-        .service_builder(&name)
+    Ok((data_service(node, topic, &name)?, event_service(domain, node, topic, &name)?))
+}
+
+/// The event service of the topic's stream listeners.
+fn stream_events<S: Service, H: Header>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<H>,
+) -> Result<event::PortFactory<S>, BusError> {
+    let name = ServiceName::new(&format!("{}{STREAM}", topic.name)).map_err(|e| BusError::new(topic.name, e))?;
+    event_service(domain, node, topic, &name)
+}
+
+fn data_service<S: Service, H: Header>(
+    node: &Node<S>,
+    topic: Topic<H>,
+    name: &ServiceName,
+) -> Result<publish_subscribe::PortFactory<S, [f64], H>, BusError> {
+    node.service_builder(name)
         .publish_subscribe::<[f64]>()
         .user_header::<H>()
         .enable_safe_overflow(true)
@@ -232,13 +318,21 @@ fn services<S: Service, H: Header>(
         .max_subscribers(MAX_SUBSCRIBERS)
         .max_nodes(8)
         .open_or_create()
-        .map_err(|e| BusError::new(topic.name, e))?;
+        .map_err(|e| BusError::new(topic.name, e))
+}
+
+/// An event service of `topic`, of the domain's wake-up concept.
+fn event_service<S: Service, H: Header>(
+    domain: &Domain,
+    node: &Node<S>,
+    topic: Topic<H>,
+    name: &ServiceName,
+) -> Result<event::PortFactory<S>, BusError> {
     let concept = domain.wake_path().concept();
     let key = CONCEPT.try_into().map_err(|e| BusError::new(topic.name, e))?;
     let value = concept.try_into().map_err(|e| BusError::new(topic.name, e))?;
     let required = AttributeVerifier::new().require(&key, &value).map_err(|e| BusError::new(topic.name, e))?;
-    let events = node
-        .service_builder(&name)
+    node.service_builder(name)
         .event()
         // One event id (0, every notifier's default): a wait drains one
         // counter, not 256.
@@ -259,8 +353,7 @@ fn services<S: Service, H: Header>(
                 ),
             ),
             e => BusError::new(topic.name, e),
-        })?;
-    Ok((data, events))
+        })
 }
 
 fn outlet_ends<S: Service, H: Header>(
@@ -276,8 +369,9 @@ fn outlet_ends<S: Service, H: Header>(
         .initial_max_slice_len(values.max(1))
         .create()
         .map_err(|e| BusError::new(topic.name, e))?;
-    let notifier = events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e))?;
-    Ok((publisher, notifier))
+    let notifier =
+        |events: event::PortFactory<S>| events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e));
+    Ok((publisher, notifier(events)?, notifier(stream_events(domain, node, topic)?)?))
 }
 
 fn inlet_ends<S: Service, H: Header>(
@@ -285,211 +379,23 @@ fn inlet_ends<S: Service, H: Header>(
     node: &Node<S>,
     topic: Topic<H>,
     buffer: usize,
+    latest: bool,
 ) -> Result<ReceivingPorts<S, H>, BusError> {
-    let (data, events) = services(domain, node, topic)?;
+    let (data, control) = services(domain, node, topic)?;
+    let events = if latest { control } else { stream_events(domain, node, topic)? };
     let subscriber =
         data.subscriber_builder().buffer_size(buffer).create().map_err(|e| BusError::new(topic.name, e))?;
     let listener = events.listener_builder().create().map_err(|e| BusError::new(topic.name, e))?;
     Ok((subscriber, listener))
 }
 
-/// Publishes on a topic, then notifies its listeners.
-///
-/// Between messages an outlet holds the next one's sample, loaned from
-/// shared memory as soon as the last was announced ([`Self::ready`]): the
-/// loan (reclaiming what subscribers returned, taking a chunk from the
-/// pool) then happens while the next process runs, not between a
-/// message's stamp and its send.
-pub struct Outlet<H: Header> {
-    ends: OutletEnds<H>,
-    topic: Topic<H>,
-    /// The length of the messages the outlet was created for.
-    values: usize,
-}
+mod inlet;
+mod outlet;
 
-enum OutletEnds<H: Header> {
-    Socket(SendingPorts<ipc::Service, H>, Spare<ipc::Service, H>),
-    Futex(SendingPorts<FutexService, H>, Spare<FutexService, H>),
-}
-
-fn loan<S: Service, H: Header>(
-    publisher: &Publisher<S, [f64], H>,
-    len: usize,
-) -> Result<SampleMutUninit<S, [MaybeUninit<f64>], H>, String> {
-    publisher.loan_slice_uninit(len).map_err(|e| format!("{e:?}"))
-}
-
-/// Takes the spare sample if it has the parts' total length (else loans
-/// one of that length), writes the header and the parts one after the
-/// other, and sends it.
-fn send_on<S: Service, H: Header>(
-    (publisher, spare): (&Publisher<S, [f64], H>, &Spare<S, H>),
-    header: &H,
-    parts: &[&[f64]],
-) -> Result<usize, String> {
-    let len = parts.iter().map(|p| p.len()).sum();
-    let mut sample = match spare.borrow_mut().take() {
-        Some(sample) if sample.payload().len() == len => sample,
-        _ => loan(publisher, len)?,
-    };
-    *sample.user_header_mut() = *header;
-    // Value i in order: the part it falls in, then its place there.
-    let (mut part, mut base) = (0, 0);
-    let sample = sample.write_from_fn(|i| {
-        while i - base >= parts[part].len() {
-            base += parts[part].len();
-            part += 1;
-        }
-        parts[part][i - base]
-    });
-    sample.send().map_err(|e| format!("{e:?}"))
-}
-
-impl<H: Header> Outlet<H> {
-    /// Writes `header` and the values (the `parts` one after the other)
-    /// into shared memory, sends them and wakes the listeners, then loans
-    /// the next message's sample ([`Self::ready`]); returns how many
-    /// subscribers received it. The loan ahead is a head start only: if it
-    /// fails, the next send loans for itself and reports what it meets.
-    pub fn publish(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
-        let delivered = self.send(header, parts)?;
-        self.notify()?;
-        let _ = self.ready();
-        Ok(delivered)
-    }
-
-    /// [`Self::publish`] of a message of a buffer of its own.
-    pub fn publish_owned(&self, message: &super::message::Owned<H>) -> Result<usize, BusError> {
-        self.publish(&message.header, &[&message.values])
-    }
-
-    /// The first half of [`Self::publish`]: loans a sample in shared memory,
-    /// writes the message and sends it (nobody is woken yet).
-    pub fn send(&self, header: &H, parts: &[&[f64]]) -> Result<usize, BusError> {
-        match &self.ends {
-            OutletEnds::Socket((publisher, _), spare) => send_on((publisher, spare), header, parts),
-            OutletEnds::Futex((publisher, _), spare) => send_on((publisher, spare), header, parts),
-        }
-        .map_err(|e| BusError::message(self.topic.name, e))
-    }
-
-    /// The second half of [`Self::publish`]: wakes the listeners.
-    pub fn notify(&self) -> Result<(), BusError> {
-        match &self.ends {
-            OutletEnds::Socket((_, notifier), _) => notifier.notify().map(|_| ()),
-            OutletEnds::Futex((_, notifier), _) => notifier.notify().map(|_| ()),
-        }
-        .map_err(|e| BusError::new(self.topic.name, e))
-    }
-
-    /// Loans the sample of the next message (of the outlet's length), unless
-    /// one is held already; [`Self::publish`] does so after it notified. An
-    /// outlet of messages without values (plant events) holds none.
-    pub fn ready(&self) -> Result<(), BusError> {
-        fn fill<S: Service, H: Header>(
-            publisher: &Publisher<S, [f64], H>,
-            spare: &Spare<S, H>,
-            len: usize,
-        ) -> Result<(), String> {
-            let mut spare = spare.borrow_mut();
-            if spare.is_none() {
-                *spare = Some(loan(publisher, len)?);
-            }
-            Ok(())
-        }
-        let len = self.values;
-        if len == 0 {
-            return Ok(());
-        }
-        match &self.ends {
-            OutletEnds::Socket((publisher, _), spare) => fill(publisher, spare, len),
-            OutletEnds::Futex((publisher, _), spare) => fill(publisher, spare, len),
-        }
-        .map_err(|e| BusError::message(self.topic.name, e))
-    }
-}
-
-/// Receives a topic; blocks on its notifications.
-pub struct Inlet<H: Header> {
-    ends: InletEnds<H>,
-    topic: Topic<H>,
-    wake: WakePath,
-    /// The last wait consumed the notification already.
-    consumed: Cell<bool>,
-}
-
-enum InletEnds<H: Header> {
-    Socket(ReceivingPorts<ipc::Service, H>),
-    Futex(ReceivingPorts<FutexService, H>),
-}
-
-fn receive_all<S: Service, H: Header>(
-    subscriber: &Subscriber<S, [f64], H>,
-    mut f: impl FnMut(&Message<'_, H>),
-) -> Result<usize, String> {
-    let mut count = 0;
-    while let Some(sample) = subscriber.receive().map_err(|e| format!("{e:?}"))? {
-        f(&Message { header: *sample.user_header(), values: sample.payload() });
-        count += 1;
-    }
-    Ok(count)
-}
-
-impl<H: Header> Inlet<H> {
-    /// Sleeps until a notification arrives or `timeout` passes (a signal
-    /// also ends the wait); returns whether one arrived. Does not receive.
-    pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
-        use iceoryx2::port::listener::ListenerWaitError;
-        let woken = match (&self.ends, self.wake) {
-            // The futex concept's timed wait is one FUTEX_WAIT, and it
-            // consumes the wake-up (the drain need not).
-            (InletEnds::Futex((_, listener)), _) => {
-                let woken = listener.timed_wait(|_| {}, timeout);
-                self.consumed.set(woken.is_ok());
-                woken.map(|count| count > 0)
-            }
-            (InletEnds::Socket((_, listener)), WakePath::FdPoll) => {
-                // Sound as iceoryx2's own wait: the poll stands in for its
-                // blocking receive; try_wait then runs the same protocol
-                // (notified state, the datagram, the event counter).
-                if !os::wait_readable(listener, timeout) {
-                    return Ok(false);
-                }
-                self.consumed.set(true);
-                listener.try_wait(|_| {}).map(|_| true)
-            }
-            (InletEnds::Socket((_, listener)), _) => listener.timed_wait(|_| {}, timeout).map(|count| count > 0),
-        };
-        match woken {
-            Ok(woken) => Ok(woken),
-            Err(ListenerWaitError::InterruptSignal) => Ok(false),
-            Err(e) => Err(BusError::new(self.topic.name, e)),
-        }
-    }
-
-    /// Consumes pending notifications (unless the wait just did) and calls
-    /// `f` on every waiting sample, oldest first; returns how many there
-    /// were.
-    pub fn drain(&self, f: impl FnMut(&Message<'_, H>)) -> Result<usize, BusError> {
-        let consume = !self.consumed.replace(false);
-        let name = self.topic.name;
-        match &self.ends {
-            InletEnds::Socket((subscriber, listener)) => {
-                if consume {
-                    listener.try_wait(|_| {}).map_err(|e| BusError::new(name, e))?;
-                }
-                receive_all(subscriber, f)
-            }
-            InletEnds::Futex((subscriber, listener)) => {
-                if consume {
-                    listener.try_wait(|_| {}).map_err(|e| BusError::new(name, e))?;
-                }
-                receive_all(subscriber, f)
-            }
-        }
-        .map_err(|e| BusError::message(name, e))
-    }
-}
+pub use inlet::Inlet;
+use inlet::{Board, InletEnds};
+pub use outlet::Outlet;
+use outlet::OutletEnds;
 
 #[cfg(test)]
 mod tests {

@@ -72,7 +72,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::CONTROLLER).map_err(Failure::failed)?;
     // Input before output: a command publisher tells the plant we listen.
-    let input = bus.inlet(SENSOR, INPUT_BUFFER).map_err(Failure::failed)?;
+    let input = bus.latest(SENSOR, INPUT_BUFFER).map_err(Failure::failed)?;
     let output = bus.outlet(COMMAND, controller.inputs()).map_err(Failure::failed)?;
     let mut controller = controller;
     let mut foreign = false;

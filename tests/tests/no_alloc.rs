@@ -116,7 +116,10 @@ fn the_per_tick_steps_do_not_allocate() {
 
 /// Publish, notify, wait and drain on a real iceoryx2 topic, in a domain of
 /// this test's own, on every wake path, with samples of the cart's size and
-/// of a 200-DOF chain. Waiting and draining allocate nothing.
+/// of a 200-DOF chain, through the stream and through the board (the
+/// loop's inlet, [`Bus::latest`], made before the outlet, so it opens the
+/// board on its first drain). Waiting and draining allocate nothing; the
+/// board's write neither.
 /// Publishing makes exactly one allocation per sample, inside iceoryx2
 /// 0.10: every loan wraps the chunk's shared state in a new `Arc`
 /// (`port/details/chunk_mut_shared_state.rs`, `ChunkMutSharedState::new`),
@@ -134,9 +137,10 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             let (seen, publish, receive) = {
                 let bus = Bus::join(&domain, "noalloc").expect("bus");
                 let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
+                let latest = bus.latest(MEASUREMENT, 16).expect("latest");
                 let outlet = bus.outlet(MEASUREMENT, made_for).expect("outlet");
                 let (q, qd) = (vec![0.1; dof], vec![0.0; dof]);
-                let mut seen = 0u64;
+                let mut seen = [0u64; 2];
                 let (mut publish, mut receive) = (0, 0);
                 for k in 0..1100u64 {
                     let header = StateHeader::new(k, k * 1_000_000, dof);
@@ -144,13 +148,15 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
                         outlet.publish(&header, &[&q, &qd]).expect("publish");
                     });
                     let r = allocations_in(|| {
-                        assert!(inlet.wait(std::time::Duration::from_millis(100)).expect("wait"), "woken");
-                        inlet
-                            .drain(|s| {
-                                assert!(s.is_of(dof) && s.positions()[dof - 1] == 0.1);
-                                seen += s.seq;
-                            })
-                            .expect("drain");
+                        for (inlet, seen) in [&inlet, &latest].into_iter().zip(&mut seen) {
+                            assert!(inlet.wait(std::time::Duration::from_millis(100)).expect("wait"), "woken");
+                            inlet
+                                .drain(|s| {
+                                    assert!(s.is_of(dof) && s.positions()[dof - 1] == 0.1);
+                                    *seen += s.seq;
+                                })
+                                .expect("drain");
+                        }
                     });
                     if k >= 100 {
                         publish += p;
@@ -163,7 +169,8 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
             let case = format!("{wake:?}, {dof} coordinates, outlet for {made_for}");
             assert!(left.is_empty(), "{case}: {left:?}");
-            assert_eq!(seen, (0..1100).sum::<u64>(), "{case}: every sample arrived");
+            let all = (0..1100).sum::<u64>();
+            assert_eq!(seen, [all; 2], "{case}: every sample arrived, on the stream and on the board");
             assert_eq!(receive, 0, "{case}: waiting and draining allocated {receive} times in 1000 rounds");
             let loans = if made_for == 2 * dof { 1000 } else { 2000 };
             assert_eq!(publish, loans, "{case}, outlet for {made_for}: {publish} allocations for 1000 samples");

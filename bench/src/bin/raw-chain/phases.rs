@@ -6,10 +6,10 @@
 //!   this relay's wait returning: the upstream's send and notify, and the
 //!   kernel waking this process;
 //! - `receive`: from the wait's return to the sample in hand (iceoryx2: the
-//!   listener's try_wait and the subscriber's receive; floor: the payload
-//!   read);
-//! - `send`: the output written and sent (iceoryx2: loan, write, send;
-//!   floor: the payload and the word stored);
+//!   board's entry copied out; floor: the payload read);
+//! - `send`: the output written where the next process reads it
+//!   (iceoryx2: the board's entry; floor: the payload and the word
+//!   stored);
 //! - `notify`: the next process told (iceoryx2: the notifier; floor:
 //!   `FUTEX_WAKE`).
 //!
@@ -109,7 +109,7 @@ pub fn relay<H: Header>(
             let sending = os::monotonic_ns();
             let sent = output.send(&out.header, &[&out.values]).map(|_| os::monotonic_ns());
             let notified = output.notify().map(|()| os::monotonic_ns());
-            let notified = notified.and_then(|at| output.ready().map(|()| at));
+            let notified = notified.and_then(|at| output.follow(&out.header, &[&out.values]).map(|()| at));
             match (sent, notified) {
                 (Ok(sent), Ok(notified)) if first => {
                     phases.hop(Moments { upstream: upstream(sample), woke, got, sending, sent, notified })

@@ -87,7 +87,7 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     let ticks = ticks(args)?;
     let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
     let mut ends = Ends {
-        commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
+        commands: bus.latest(COMMAND, 64).map_err(Failure::failed)?,
         samples: bus.outlet(MEASUREMENT, 2 * super::DOF).map_err(Failure::failed)?,
         phases: args.phases.then(Phases::default),
     };
@@ -156,7 +156,7 @@ fn publish(ends: &mut Ends, k: u64) -> Result<(), Failure> {
     if let Some(phases) = &mut ends.phases {
         phases.output(sending, sent, os::monotonic_ns());
     }
-    ends.samples.ready().map_err(Failure::failed)
+    ends.samples.follow(&s, &[&ZEROS]).map_err(Failure::failed)
 }
 
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.

@@ -1,0 +1,135 @@
+//! [`Inlet`]: sleeps on a topic's notification, then drains its board or
+//! its stream.
+
+use std::cell::{Cell, RefCell};
+use std::time::Duration;
+
+use iceoryx2::identifiers::UniqueNodeId;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::Service;
+
+use super::{ReceivingPorts, Topic};
+use crate::board::Read;
+use crate::futex_event::FutexService;
+use crate::message::{Header, Message};
+use crate::wake::WakePath;
+use crate::{BusError, os};
+
+/// Receives a topic; blocks on its notifications.
+pub struct Inlet<H: Header> {
+    pub(super) ends: InletEnds<H>,
+    pub(super) board: RefCell<Board<H>>,
+    pub(super) topic: Topic<H>,
+    pub(super) wake: WakePath,
+    /// The last wait consumed the notification already.
+    pub(super) consumed: Cell<bool>,
+    /// A notification came since the last drain.
+    pub(super) woken: Cell<bool>,
+}
+
+pub(super) enum InletEnds<H: Header> {
+    Socket(ReceivingPorts<ipc::Service, H>),
+    Futex(ReceivingPorts<FutexService, H>),
+}
+
+/// Finds the board of a topic's live publisher unless it is the one the
+/// given node writes; its flag: [`board::reader`]'s `seen`.
+pub(super) type FindBoard<H> = Box<dyn Fn(Option<UniqueNodeId>, bool) -> Option<Box<dyn Read<H>>>>;
+
+/// Where an inlet reads.
+pub(super) enum Board<H: Header> {
+    /// The stream ([`Bus::inlet`], or a control topic whose outlet keeps
+    /// no board).
+    Stream,
+    /// A control topic's board (none yet: not made when the inlet was, or
+    /// its outlet keeps none), and how to find the live publisher's.
+    Latest { read: Option<Box<dyn Read<H>>>, find: FindBoard<H> },
+}
+
+fn receive_all<S: Service, H: Header>(
+    subscriber: &Subscriber<S, [f64], H>,
+    mut f: impl FnMut(&Message<'_, H>),
+) -> Result<usize, String> {
+    let mut count = 0;
+    while let Some(sample) = subscriber.receive().map_err(|e| format!("{e:?}"))? {
+        f(&Message { header: *sample.user_header(), values: sample.payload() });
+        count += 1;
+    }
+    Ok(count)
+}
+
+impl<H: Header> Inlet<H> {
+    /// Sleeps until a notification arrives or `timeout` passes (a signal
+    /// also ends the wait); returns whether one arrived. Does not receive.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
+        use iceoryx2::port::listener::ListenerWaitError;
+        let woken = match (&self.ends, self.wake) {
+            // The futex concept's timed wait is one FUTEX_WAIT, and it
+            // consumes the wake-up (the drain need not).
+            (InletEnds::Futex((_, listener)), _) => {
+                let woken = listener.timed_wait(|_| {}, timeout);
+                self.consumed.set(woken.is_ok());
+                woken.map(|count| count > 0)
+            }
+            (InletEnds::Socket((_, listener)), WakePath::FdPoll) => {
+                // Sound as iceoryx2's own wait: the poll stands in for its
+                // blocking receive; try_wait then runs the same protocol
+                // (notified state, the datagram, the event counter).
+                if !os::wait_readable(listener, timeout) {
+                    return Ok(false);
+                }
+                self.consumed.set(true);
+                listener.try_wait(|_| {}).map(|_| true)
+            }
+            (InletEnds::Socket((_, listener)), _) => listener.timed_wait(|_| {}, timeout).map(|count| count > 0),
+        };
+        let woken = match woken {
+            Ok(woken) => woken,
+            Err(ListenerWaitError::InterruptSignal) => false,
+            Err(e) => return Err(BusError::new(self.topic.name, e)),
+        };
+        self.woken.set(self.woken.get() | woken);
+        Ok(woken)
+    }
+
+    /// Consumes pending notifications (unless the wait just did) and calls
+    /// `f` on every waiting sample, oldest first (of a board, on the newest
+    /// message if it is new); returns how many there were.
+    pub fn drain(&self, mut f: impl FnMut(&Message<'_, H>)) -> Result<usize, BusError> {
+        let consume = !self.consumed.replace(false);
+        let name = self.topic.name;
+        let notified = match &self.ends {
+            InletEnds::Socket((_, listener)) if consume => listener.try_wait(|_| {}),
+            InletEnds::Futex((_, listener)) if consume => listener.try_wait(|_| {}),
+            _ => Ok(0),
+        }
+        .map_err(|e| BusError::new(name, e))?;
+        let woken = self.woken.replace(false) || notified > 0;
+        let mut board = self.board.borrow_mut();
+        if let Board::Latest { read, find } = &mut *board {
+            // No board yet, or woken without news: a new publisher (a
+            // restarted process) may have made its own.
+            let current = read.as_ref().map(|r| r.writer());
+            if (current.is_none() || woken && read.as_ref().is_some_and(|r| !r.has_news()))
+                && let Some(found) = find(current, false)
+            {
+                *read = Some(found);
+            }
+            if let Some(read) = read {
+                return Ok(usize::from(read.read_new(&mut f)));
+            }
+        }
+        let got = match &self.ends {
+            InletEnds::Socket((subscriber, _)) => receive_all(subscriber, f),
+            InletEnds::Futex((subscriber, _)) => receive_all(subscriber, f),
+        }
+        .map_err(|e| BusError::message(name, e))?;
+        // A sample came and its outlet has no board: it never will (an
+        // outlet makes its board before it sends).
+        if got > 0 {
+            *board = Board::Stream;
+        }
+        Ok(got)
+    }
+}
