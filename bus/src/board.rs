@@ -32,6 +32,7 @@ use iceoryx2::port::reader::{BlackboardValue, EntryHandle, Reader};
 use iceoryx2::port::writer::{EntryHandleMut, Writer};
 use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
+use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::blackboard::PortFactory;
 
 use super::BusError;
@@ -82,6 +83,8 @@ pub fn class(values: usize) -> Option<usize> {
 pub(crate) trait Write<H: Header> {
     /// Writes `header` and the parts' values, one after the other.
     fn write(&self, header: &H, parts: &[&[f64]]);
+    /// How many readers the board has now.
+    fn readers(&self) -> usize;
 }
 
 /// Reads a topic's newest message.
@@ -100,7 +103,7 @@ struct BoardWriter<S: Service, H: Header, const N: usize> {
     /// The message being written, before the one copy into the board.
     slot: RefCell<Slot<H, N>>,
     _writer: Writer<S, u64>,
-    _board: PortFactory<S, u64>,
+    board: PortFactory<S, u64>,
 }
 
 impl<S: Service, H: Header, const N: usize> Write<H> for BoardWriter<S, H, N> {
@@ -115,6 +118,10 @@ impl<S: Service, H: Header, const N: usize> Write<H> for BoardWriter<S, H, N> {
         slot.len = at as u64;
         slot.count += 1;
         self.entry.update_with_copy(*slot);
+    }
+
+    fn readers(&self) -> usize {
+        self.board.dynamic_config().number_of_readers()
     }
 }
 
@@ -183,7 +190,7 @@ fn open_writer<S: Service + 'static, H: Header, const N: usize>(
         .map_err(|e| BusError::new(topic, e))?;
     let writer = board.writer_builder().create().map_err(|e| BusError::new(topic, e))?;
     let entry = writer.entry::<Slot<H, N>>(&KEY).map_err(|e| BusError::new(topic, e))?;
-    Ok(BoardWriter { entry, slot: RefCell::new(Slot::unwritten()), _writer: writer, _board: board })
+    Ok(BoardWriter { entry, slot: RefCell::new(Slot::unwritten()), _writer: writer, board })
 }
 
 /// The reading end of the board of the first of `writers` (the topic's

@@ -98,8 +98,10 @@ pub fn outlet_bytes<H: Header>(values: usize) -> usize {
 /// A topic's data service and its event service.
 type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortFactory<S>);
 /// The ports of an outlet (the publisher, the control path's notifier, the
-/// stream's), and of an inlet, of service type `S`.
-type SendingPorts<S, H> = (Publisher<S, [f64], H>, Notifier<S>, Notifier<S>);
+/// stream's, and the data service, which counts the stream's subscribers),
+/// and of an inlet, of service type `S`.
+type SendingPorts<S, H> =
+    (Publisher<S, [f64], H>, Notifier<S>, Notifier<S>, publish_subscribe::PortFactory<S, [f64], H>);
 /// An outlet's ports and its board.
 type OutletParts<S, H> = (SendingPorts<S, H>, Option<Box<dyn Write<H>>>);
 type ReceivingPorts<S, H> = (Subscriber<S, [f64], H>, Listener<S>);
@@ -199,10 +201,10 @@ impl Bus {
     /// newest message is on the topic's board and drains that one only
     /// (a process a tick behind skips to the newest); it drains the stream
     /// instead if the outlet keeps no board (a message longer than any
-    /// slot, [`board::CLASSES`]). Its subscriber (of `buffer`) stays, so
-    /// the handshake counts it.
-    pub fn latest<H: Header>(&self, topic: Topic<H>, buffer: usize) -> Result<Inlet<H>, BusError> {
-        self.inlet_of(topic, buffer, topic.board)
+    /// slot, [`board::CLASSES`]), keeping the newest sample there too. Its
+    /// subscriber stays, so the handshake counts it.
+    pub fn latest<H: Header>(&self, topic: Topic<H>) -> Result<Inlet<H>, BusError> {
+        self.inlet_of(topic, 1, topic.board)
     }
 
     fn inlet_of<H: Header>(&self, topic: Topic<H>, buffer: usize, latest: bool) -> Result<Inlet<H>, BusError> {
@@ -371,7 +373,7 @@ fn outlet_ends<S: Service, H: Header>(
         .map_err(|e| BusError::new(topic.name, e))?;
     let notifier =
         |events: event::PortFactory<S>| events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e));
-    Ok((publisher, notifier(events)?, notifier(stream_events(domain, node, topic)?)?))
+    Ok((publisher, notifier(events)?, notifier(stream_events(domain, node, topic)?)?, data))
 }
 
 fn inlet_ends<S: Service, H: Header>(

@@ -53,10 +53,6 @@ struct Args {
     bus: BusArgs,
 }
 
-/// Sensor samples kept unread: after a stall longer than this many ticks the
-/// oldest are lost (the newest always win).
-const INPUT_BUFFER: usize = 16;
-
 fn main() -> ExitCode {
     match wire::cli::parse::<Args>("controller-proc") {
         Ok(args) => finish("controller-proc", run(&args)),
@@ -72,7 +68,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::CONTROLLER).map_err(Failure::failed)?;
     // Input before output: a command publisher tells the plant we listen.
-    let input = bus.latest(SENSOR, INPUT_BUFFER).map_err(Failure::failed)?;
+    let input = bus.latest(SENSOR).map_err(Failure::failed)?;
     let output = bus.outlet(COMMAND, controller.inputs()).map_err(Failure::failed)?;
     let mut controller = controller;
     let mut foreign = false;
@@ -91,7 +87,7 @@ fn run(args: &Args) -> Result<(), Failure> {
         if controller.lost() > lost {
             let age_ms = os::monotonic_ns().saturating_sub(sample.stamps.plant_publish_ns) as f64 / 1e6;
             wire::say!(
-                "controller-proc: sequence gap: the {} samples before tick {} never arrived; tick {} is {age_ms:.1} ms old (an input keeps the newest {INPUT_BUFFER})",
+                "controller-proc: sequence gap: the {} samples before tick {} never arrived; tick {} is {age_ms:.1} ms old (the input reads the newest sample: one it fell behind on is skipped)",
                 controller.lost() - lost,
                 sample.seq,
                 sample.seq

@@ -60,7 +60,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let silence = args.bus.silence()?;
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::NOISE).map_err(Failure::failed)?;
-    let input = bus.latest(MEASUREMENT, 16).map_err(Failure::failed)?;
+    let input = bus.latest(MEASUREMENT).map_err(Failure::failed)?;
     // Sized as the plant's measurement (noise-proc reads no plant file).
     let values = await_length(&bus, MEASUREMENT, silence.startup).map_err(Failure::failed)?;
     let output = bus.outlet(SENSOR, values).map_err(Failure::failed)?;

@@ -38,7 +38,7 @@ fn the_latest_inlet_gets_the_newest_message_once_and_the_stream_every_one() {
     for wake in ALL {
         in_domain("board-newest", wake, |domain| {
             let bus = Bus::join(domain, "board-test").expect("bus");
-            let latest = bus.latest(MEASUREMENT, 16).expect("latest");
+            let latest = bus.latest(MEASUREMENT).expect("latest");
             let stream = bus.inlet(MEASUREMENT, 16).expect("inlet");
             let outlet = bus.outlet(MEASUREMENT, 4).expect("outlet");
             assert!(drained(&latest).is_empty(), "{wake:?}: nothing written yet");
@@ -63,7 +63,7 @@ fn an_inlet_made_after_the_board_reads_what_is_written_from_then_on() {
         let bus = Bus::join(domain, "board-test").expect("bus");
         let outlet = bus.outlet(MEASUREMENT, 4).expect("outlet");
         outlet.publish_owned(&state(1, 2)).expect("publish");
-        let latest = bus.latest(MEASUREMENT, 16).expect("latest");
+        let latest = bus.latest(MEASUREMENT).expect("latest");
         assert!(drained(&latest).is_empty(), "what was there before the inlet counts as read");
         outlet.publish_owned(&state(2, 2)).expect("publish");
         assert_eq!(drained(&latest), [(2, 2.0)]);
@@ -78,7 +78,7 @@ fn the_latest_inlet_follows_a_publisher_that_replaced_its_predecessor() {
     for wake in ALL {
         in_domain("board-restart", wake, |domain| {
             let reader = Bus::join(domain, "board-reader").expect("bus");
-            let latest = reader.latest(MEASUREMENT, 16).expect("latest");
+            let latest = reader.latest(MEASUREMENT).expect("latest");
             {
                 let first = Bus::join(domain, "board-first").expect("bus");
                 let outlet = first.outlet(MEASUREMENT, 4).expect("outlet");
@@ -103,13 +103,15 @@ fn a_message_longer_than_every_slot_goes_by_the_stream() {
     let dof = CLASSES[CLASSES.len() - 1] / 2 + 1;
     in_domain("board-long", WakePath::Futex, |domain| {
         let bus = Bus::join(domain, "board-test").expect("bus");
-        let latest = bus.latest(MEASUREMENT, 16).expect("latest");
+        let latest = bus.latest(MEASUREMENT).expect("latest");
         let outlet = bus.outlet(MEASUREMENT, 2 * dof).expect("outlet");
-        for k in 1..=2 {
+        outlet.publish_owned(&state(1, dof)).expect("publish");
+        assert!(latest.wait(Duration::from_secs(5)).expect("wait"), "woken");
+        assert_eq!(drained(&latest), [(1, 1.0)], "from the stream");
+        for k in 2..=3 {
             outlet.publish_owned(&state(k, dof)).expect("publish");
         }
-        assert!(latest.wait(Duration::from_secs(5)).expect("wait"), "woken");
-        assert_eq!(drained(&latest), [(1, 1.0), (2, 2.0)], "every sample, from the stream");
+        assert_eq!(drained(&latest), [(3, 3.0)], "the newest there too");
     });
 }
 
@@ -118,7 +120,7 @@ fn every_slot_size_carries_its_longest_message() {
     for n in CLASSES {
         in_domain("board-sizes", WakePath::Futex, |domain| {
             let bus = Bus::join(domain, "board-test").expect("bus");
-            let latest = bus.latest(MEASUREMENT, 16).expect("latest");
+            let latest = bus.latest(MEASUREMENT).expect("latest");
             let outlet = bus.outlet(MEASUREMENT, n).expect("outlet");
             outlet.publish_owned(&state(5, n / 2)).expect("publish");
             let mut got = Vec::new();

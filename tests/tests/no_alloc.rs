@@ -137,7 +137,7 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             let (seen, publish, receive) = {
                 let bus = Bus::join(&domain, "noalloc").expect("bus");
                 let inlet = bus.inlet(MEASUREMENT, 16).expect("inlet");
-                let latest = bus.latest(MEASUREMENT, 16).expect("latest");
+                let latest = bus.latest(MEASUREMENT).expect("latest");
                 let outlet = bus.outlet(MEASUREMENT, made_for).expect("outlet");
                 let (q, qd) = (vec![0.1; dof], vec![0.0; dof]);
                 let mut seen = [0u64; 2];
@@ -176,4 +176,40 @@ fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
             assert_eq!(publish, loans, "{case}, outlet for {made_for}: {publish} allocations for 1000 samples");
         }
     }
+}
+
+/// A control topic's stream that only the loop's inlets subscribe to gets
+/// no samples (they read the board): publishing then allocates nothing at
+/// all. A stream inlet joining brings the samples back, one loan each.
+#[test]
+fn a_stream_only_the_loop_subscribes_to_is_not_sent() {
+    let domain = Domain::new(&format!("t{}-noalloc-board", std::process::id())).expect("domain");
+    let (alone, joined, streamed) = {
+        let bus = Bus::join(&domain, "noalloc").expect("bus");
+        let latest = bus.latest(MEASUREMENT).expect("latest");
+        let outlet = bus.outlet(MEASUREMENT, 4).expect("outlet");
+        let (q, qd) = ([0.1; 2], [0.0; 2]);
+        let mut rounds = |from: u64| {
+            let mut publish = 0;
+            for k in from..from + 1100 {
+                let p = allocations_in(|| outlet.publish(&StateHeader::new(k, k, 2), &[&q, &qd]).expect("publish"));
+                assert_eq!(latest.drain(|s| assert_eq!(s.seq, k)).expect("drain"), 1, "tick {k}");
+                if k >= from + 100 {
+                    publish += p;
+                }
+            }
+            publish
+        };
+        let alone = rounds(0);
+        let stream = bus.inlet(MEASUREMENT, 16).expect("inlet");
+        let joined = rounds(2000);
+        let mut streamed = 0;
+        stream.drain(|_| streamed += 1).expect("drain");
+        (alone, joined, streamed)
+    };
+    let left = bus::cleanup::remove_leftovers(&domain).expect("cleanup");
+    assert!(left.is_empty(), "{left:?}");
+    assert_eq!(alone, 0, "{alone} allocations for 1000 samples on the board alone");
+    assert_eq!(joined, 1000, "{joined} allocations for 1000 samples with a stream inlet");
+    assert_eq!(streamed, 16, "the stream inlet kept its newest 16");
 }

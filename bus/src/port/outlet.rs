@@ -112,8 +112,8 @@ impl<H: Header> Outlet<H> {
     /// ([`Bus::latest`]).
     pub fn notify(&self) -> Result<(), BusError> {
         match &self.ends {
-            OutletEnds::Socket((_, control, _), _) => control.notify().map(|_| ()),
-            OutletEnds::Futex((_, control, _), _) => control.notify().map(|_| ()),
+            OutletEnds::Socket((_, control, ..), _) => control.notify().map(|_| ()),
+            OutletEnds::Futex((_, control, ..), _) => control.notify().map(|_| ()),
         }
         .map_err(|e| BusError::new(self.topic.name, e))
     }
@@ -123,13 +123,24 @@ impl<H: Header> Outlet<H> {
     /// the stream's listeners woken, the next message's sample loaned. The
     /// loan ahead is a head start only: if it fails, the next send loans
     /// for itself and reports what it meets.
+    ///
+    /// A stream that only the loop's inlets subscribe to (as many
+    /// subscribers as the board has readers: no recorder, no bridge) gets
+    /// nothing: they read the board.
     pub fn follow(&self, header: &H, parts: &[&[f64]]) -> Result<(), BusError> {
-        if self.board.is_some() {
+        if let Some(board) = &self.board {
+            let subscribers = match &self.ends {
+                OutletEnds::Socket((.., data), _) => data.dynamic_config().number_of_subscribers(),
+                OutletEnds::Futex((.., data), _) => data.dynamic_config().number_of_subscribers(),
+            };
+            if subscribers <= board.readers() {
+                return Ok(());
+            }
             self.send_stream(header, parts)?;
         }
         match &self.ends {
-            OutletEnds::Socket((.., stream), _) => stream.notify().map(|_| ()),
-            OutletEnds::Futex((.., stream), _) => stream.notify().map(|_| ()),
+            OutletEnds::Socket((_, _, stream, _), _) => stream.notify().map(|_| ()),
+            OutletEnds::Futex((_, _, stream, _), _) => stream.notify().map(|_| ()),
         }
         .map_err(|e| BusError::new(self.topic.name, e))?;
         let _ = self.ready();

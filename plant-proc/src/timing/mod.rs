@@ -28,7 +28,8 @@
 //!   in order, as `seq@offset_ns`, the offset from the start of the tick
 //!   (here command 1 came 18.9 µs into tick 2: a miss of tick 1). A tick
 //!   whose command appears in no row never reached the plant: its sample
-//!   was lost on the way (a relay's input keeps the newest 16).
+//!   was lost on the way (a relay reads the newest sample of its input,
+//!   so of a burst after a stall only the last gets through).
 //!
 //! Recording keeps two preallocated vectors and costs a few stores per
 //! tick; the file is written at the end of the run.

@@ -92,7 +92,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
         Role::Floor(args) => floor::run(args, relay_cpus),
         Role::Forward(relay_args) => {
             let bus = Bus::join(&domain, "raw-forward").map_err(Failure::failed)?;
-            let input = bus.latest(MEASUREMENT, 16).map_err(Failure::failed)?;
+            let input = bus.latest(MEASUREMENT).map_err(Failure::failed)?;
             let output = bus.outlet(SENSOR, 2 * DOF).map_err(Failure::failed)?;
             let forward = |s: &StateSample<'_>, out: &mut Owned<StateHeader>| {
                 out.copy_from(s);
@@ -104,7 +104,7 @@ fn run(cli: &Cli) -> Result<(), Failure> {
         }
         Role::Answer(relay_args) => {
             let bus = Bus::join(&domain, "raw-answer").map_err(Failure::failed)?;
-            let input = bus.latest(SENSOR, 16).map_err(Failure::failed)?;
+            let input = bus.latest(SENSOR).map_err(Failure::failed)?;
             let output = bus.outlet(COMMAND, 1).map_err(Failure::failed)?;
             let answer = |s: &StateSample<'_>, c: &mut OwnedCommand| {
                 c.values.resize(1, 0.0);

@@ -20,7 +20,7 @@ impl Ports {
     pub fn open(domain: &Domain, dof: usize) -> Result<Self, BusError> {
         let bus = Bus::join(domain, nodes::PLANT)?;
         Ok(Self {
-            commands: bus.latest(COMMAND, 64)?,
+            commands: bus.latest(COMMAND)?,
             measurement: bus.outlet(MEASUREMENT, 2 * dof)?,
             events: bus.outlet(EVENTS, 0)?,
             bus,
