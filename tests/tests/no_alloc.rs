@@ -189,7 +189,7 @@ fn a_stream_only_the_loop_subscribes_to_is_not_sent() {
         let latest = bus.latest(MEASUREMENT).expect("latest");
         let outlet = bus.outlet(MEASUREMENT, 4).expect("outlet");
         let (q, qd) = ([0.1; 2], [0.0; 2]);
-        let mut rounds = |from: u64| {
+        let rounds = |from: u64| {
             let mut publish = 0;
             for k in from..from + 1100 {
                 let p = allocations_in(|| outlet.publish(&StateHeader::new(k, k, 2), &[&q, &qd]).expect("publish"));
