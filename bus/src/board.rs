@@ -23,7 +23,9 @@
 //! does not give a dead writer's entry back (its producer flag stays
 //! taken), so a restarted process could not write its predecessor's. A
 //! reader finds the board of the topic's live publisher, and looks again
-//! when it is woken without news (a new writer woke it).
+//! when it is woken without news and its board has no writer left (a new
+//! writer woke it; a wake-up without news alone is no sign: the event
+//! protocol may wake twice for one notification).
 
 use std::cell::RefCell;
 
@@ -94,6 +96,9 @@ pub(crate) trait Read<H: Header> {
     fn read_new(&self, f: &mut dyn FnMut(&Message<'_, H>)) -> bool;
     /// Whether something was written since the last read (a cheap look).
     fn has_news(&self) -> bool;
+    /// Whether the board's writer is gone (ended, or cleaned up after it
+    /// died): a cheap look at the board's writer count.
+    fn orphaned(&self) -> bool;
     /// The node that writes the board.
     fn writer(&self) -> UniqueNodeId;
 }
@@ -132,7 +137,7 @@ struct BoardReader<S: Service, H: Header, const N: usize> {
     /// none: anything written is new.
     last: RefCell<Option<BlackboardValue<Slot<H, N>>>>,
     _reader: Reader<S, u64>,
-    _board: PortFactory<S, u64>,
+    board: PortFactory<S, u64>,
 }
 
 impl<S: Service, H: Header, const N: usize> Read<H> for BoardReader<S, H, N> {
@@ -153,6 +158,10 @@ impl<S: Service, H: Header, const N: usize> Read<H> for BoardReader<S, H, N> {
 
     fn has_news(&self) -> bool {
         self.last.borrow().as_ref().is_none_or(|last| !self.entry.is_up_to_date(last))
+    }
+
+    fn orphaned(&self) -> bool {
+        self.board.dynamic_config().number_of_writers() == 0
     }
 
     fn writer(&self) -> UniqueNodeId {
@@ -244,7 +253,7 @@ fn entry_of<S: Service + 'static, H: Header, const N: usize>(
     match reader.entry::<Slot<H, N>>(&KEY) {
         Ok(entry) => {
             let last = RefCell::new(seen.then(|| entry.get()));
-            Ok(Box::new(BoardReader { entry, writer, last, _reader: reader, _board: board }))
+            Ok(Box::new(BoardReader { entry, writer, last, _reader: reader, board }))
         }
         Err(_) => Err((reader, board, writer)),
     }

@@ -108,10 +108,10 @@ impl<H: Header> Inlet<H> {
         let woken = self.woken.replace(false) || notified > 0;
         let mut board = self.board.borrow_mut();
         if let Board::Latest { read, find } = &mut *board {
-            // No board yet, or woken without news: a new publisher (a
-            // restarted process) may have made its own.
+            // No board yet, or woken without news on a board whose writer
+            // is gone: a new publisher (a restarted process) made its own.
             let current = read.as_ref().map(|r| r.writer());
-            if (current.is_none() || woken && read.as_ref().is_some_and(|r| !r.has_news()))
+            if (current.is_none() || woken && read.as_ref().is_some_and(|r| !r.has_news() && r.orphaned()))
                 && let Some(found) = find(current, false)
             {
                 *read = Some(found);
