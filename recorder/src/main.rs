@@ -25,7 +25,8 @@ use bus::{Bus, nodes, os};
 use wire::cli::{Failure, finish};
 use wire::{ControllerFile, PlantFile};
 
-/// How long to wait, after the end-of-run event, for the last sensor sample.
+/// How long to wait, after the end-of-run event, for the last sensor sample
+/// and the last measurement.
 const LAST_SAMPLE_GRACE: Duration = Duration::from_millis(500);
 
 /// The default address of a viewer's gRPC endpoint.
@@ -120,10 +121,11 @@ fn run(args: &Args) -> Result<(), Failure> {
     let mut last_data = Instant::now();
     let mut result = Ok(());
     // One drain of every inlet into the recording: whether the end-of-run
-    // event came, whether the last sensor sample came, and how many samples.
-    let drain = |r: &mut Recorder| -> Result<(bool, bool, usize), Failure> {
+    // event came, whether the last sensor sample and the last measurement
+    // came, and how many samples.
+    let drain = |r: &mut Recorder| -> Result<(bool, [bool; 2], usize), Failure> {
         let mut end = false;
-        let mut sensor_end = false;
+        let mut last = [false; 2];
         let mut failure = None;
         let mut got = 0;
         let mut keep = |res: rerun::RecordingStreamResult<()>| {
@@ -140,22 +142,29 @@ fn run(args: &Args) -> Result<(), Failure> {
         // Sensor before measurement: see `Recorder::sensor`.
         got += sensors
             .drain(|s: &StateSample<'_>| {
-                sensor_end |= s.is_end_of_run();
+                last[0] |= s.is_end_of_run();
                 keep(r.sensor(s));
             })
             .map_err(Failure::failed)?;
-        got += measurements.drain(|s: &StateSample<'_>| keep(r.measurement(s))).map_err(Failure::failed)?;
+        got += measurements
+            .drain(|s: &StateSample<'_>| {
+                last[1] |= s.is_end_of_run();
+                keep(r.measurement(s));
+            })
+            .map_err(Failure::failed)?;
         got += commands.drain(|c: &Command<'_>| keep(r.command(c))).map_err(Failure::failed)?;
         keep(r.send());
         if let Some(e) = failure {
             wire::say!("recorder: rerun: {e} (logging continues)");
         }
-        Ok((end, sensor_end, got))
+        Ok((end, last, got))
     };
     // noise-proc forwards the plant's last sample after the plant announced
     // the end, so that sample can come a drain later: wait for it a moment
-    // (it never comes if noise-proc died).
-    let (mut ended, mut sensor_done) = (None::<Instant>, false);
+    // (it never comes if noise-proc died). The plant's own last measurement
+    // too: each process sends the stream's sample after it woke the next
+    // (`bus::Outlet::follow`), so noise-proc's can come first.
+    let (mut ended, mut last_done) = (None::<Instant>, [false; 2]);
     let mut behind = false;
     loop {
         // A drain that found its buffers a quarter full is followed by
@@ -165,13 +174,13 @@ fn run(args: &Args) -> Result<(), Failure> {
             std::thread::sleep(Duration::from_millis(args.drain_every));
         }
         match drain(&mut recorder) {
-            Ok((end, sensor_end, got)) => {
+            Ok((end, last, got)) => {
                 behind = got >= BEHIND;
                 if end {
                     ended.get_or_insert_with(Instant::now);
                 }
-                sensor_done |= sensor_end;
-                if ended.is_some_and(|t| sensor_done || t.elapsed() > LAST_SAMPLE_GRACE) {
+                last_done = [last_done[0] | last[0], last_done[1] | last[1]];
+                if ended.is_some_and(|t| last_done == [true; 2] || t.elapsed() > LAST_SAMPLE_GRACE) {
                     break;
                 }
                 if got > 0 {

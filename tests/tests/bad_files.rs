@@ -252,8 +252,10 @@ fn processes_of_different_plants_in_one_domain_are_told_apart() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("watchdog: no on-time command for 20 ticks"), "{err}");
     let controller_err = stderr(controller.wait_with_output().expect("controller-proc"));
-    let said = "controller-proc: tick 0: a sample of 2 coordinates (4 values) for a controller of 50: not answered";
+    // The first sample it reads: the newest when it looks (a board).
+    let said = ": a sample of 2 coordinates (4 values) for a controller of 50: not answered";
     assert_eq!(controller_err.matches(said).count(), 1, "{controller_err}");
+    assert!(controller_err.contains("controller-proc: tick "), "{controller_err}");
     noise.wait_with_output().expect("noise-proc");
     let _ = Command::new(bin_dir().join("pdp-domain")).args(["clean", "--domain", &d]).output();
     assert_nothing_left(&d);
