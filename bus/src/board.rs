@@ -12,8 +12,8 @@
 //! each under one generation counter (iceoryx2's `UnrestrictedAtomic`).
 //! So an [`super::Outlet`] of a control topic writes its message here,
 //! wakes the control path, and only then sends the stream's sample (for
-//! the recorder and the bridge) and wakes the stream's listeners; a
-//! [`super::Inlet::latest`] reads the entry.
+//! the recorder and the bridge) and wakes the stream's listeners; the
+//! inlet of [`super::Bus::latest`] reads the entry.
 //!
 //! An entry has a fixed type, so a message sits in the smallest of a few
 //! sizes of slot ([`CLASSES`], values); an outlet of a longer message

@@ -53,6 +53,8 @@ pub struct Recorder {
     /// Sensor samples of this drain (tick, time; positions `dof` each),
     /// whose noise is computed at [`Recorder::send`].
     sensed: Vec<(u64, u64)>,
+    /// The newest measurement's tick.
+    newest_truth: Option<u64>,
     sensed_q: Vec<f64>,
     /// One tick's noise.
     noise_row: Vec<f64>,
@@ -79,6 +81,7 @@ impl Recorder {
             truth_seq: vec![u64::MAX; TRUTH_RING],
             truth_q: vec![0.0; TRUTH_RING * dof],
             sensed: Vec::new(),
+            newest_truth: None,
             sensed_q: Vec::new(),
             noise_row: vec![0.0; dof],
             counts: Counts::default(),
@@ -104,6 +107,7 @@ impl Recorder {
         self.velocity.push(s.seq, s.sim_time_ns, s.velocities());
         let slot = (s.seq % TRUTH_RING as u64) as usize;
         self.truth_seq[slot] = s.seq;
+        self.newest_truth = Some(self.newest_truth.map_or(s.seq, |m| m.max(s.seq)));
         self.truth_q[slot * self.dof..(slot + 1) * self.dof].copy_from_slice(s.positions());
         if s.seq == 0 {
             self.note(s.seq, s.sim_time_ns, TextLogLevel::INFO, "run start: the plant published tick 0".to_owned())?;
@@ -115,9 +119,11 @@ impl Recorder {
     }
 
     /// A sensor sample. Its noise (sensor minus true) is computed at
-    /// [`Recorder::send`]: drain the sensor before the measurement, so the
-    /// measurement of every sensor sample drained has arrived by then (it
-    /// is published first).
+    /// [`Recorder::send`], once its measurement has come: drain the sensor
+    /// before the measurement, so the measurement of a sensor sample
+    /// drained has mostly arrived by then; one that has not waits a drain
+    /// (each process sends its stream's sample after it woke the next,
+    /// `bus::Outlet::follow`, so noise-proc's can come before the plant's).
     pub fn sensor(&mut self, s: &StateSample<'_>) -> RecordingStreamResult<()> {
         if !s.is_of(self.dof) || !self.counts.sensor.saw(s.seq) {
             return Ok(());
@@ -129,10 +135,14 @@ impl Recorder {
         Ok(())
     }
 
-    /// The injected noise of the sensor samples of this drain.
+    /// The injected noise of the sensor samples drained so far whose
+    /// measurement has come. One whose measurement has not waits for the
+    /// next drain, unless a newer measurement came (then its own was lost).
     fn noise_of_sensed(&mut self) {
         let n = self.dof;
-        for (j, (seq, t)) in self.sensed.drain(..).enumerate() {
+        let mut waiting = 0;
+        for j in 0..self.sensed.len() {
+            let (seq, t) = self.sensed[j];
             let slot = (seq % TRUTH_RING as u64) as usize;
             if self.truth_seq[slot] == seq {
                 let (sensed, truth) = (&self.sensed_q[j * n..(j + 1) * n], &self.truth_q[slot * n..(slot + 1) * n]);
@@ -140,9 +150,14 @@ impl Recorder {
                     *v = a - b;
                 }
                 self.noise.push(seq, t, &self.noise_row);
+            } else if self.newest_truth.is_none_or(|m| m < seq) {
+                self.sensed[waiting] = (seq, t);
+                self.sensed_q.copy_within(j * n..(j + 1) * n, waiting * n);
+                waiting += 1;
             }
         }
-        self.sensed_q.clear();
+        self.sensed.truncate(waiting);
+        self.sensed_q.truncate(waiting * n);
     }
 
     /// A command, with its hop latencies.

@@ -120,14 +120,15 @@ fn check_recording(sink: &str) {
         .collect();
     let recorded = decoded.scalars("plant/position");
     let ticks = expected.len();
-    assert_eq!(recorded.len(), ticks + 1, "ticks 0..=N (the last is the final state)");
+    let said = done.stderr();
+    assert_eq!(recorded.len(), ticks + 1, "ticks 0..=N (the last is the final state)\n{said}");
     for (k, (tick, values)) in recorded.iter().take(ticks).enumerate() {
         assert_eq!((*tick, values), (k as i64, &expected[k]), "tick {k}");
     }
     // The sensor, the noise, the commands and the latencies are there too.
-    assert_eq!(decoded.scalars("sensor/position").len(), ticks + 1, "sensor rows");
-    assert_eq!(decoded.scalars("sensor/noise").len(), ticks + 1, "noise rows");
-    assert_eq!(decoded.scalars("controller/command").len(), ticks, "command rows");
+    assert_eq!(decoded.scalars("sensor/position").len(), ticks + 1, "sensor rows\n{said}");
+    assert_eq!(decoded.scalars("sensor/noise").len(), ticks + 1, "noise rows\n{said}");
+    assert_eq!(decoded.scalars("controller/command").len(), ticks, "command rows\n{said}");
     assert!(decoded.scalars("timing/latency_us").iter().all(|(_, v)| v.len() == 3 && v[2] > 0.0));
 
     // The mechanism, drawn every 17 ticks at 1 kHz (60 Hz), and the events.

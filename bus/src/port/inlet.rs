@@ -18,8 +18,12 @@ use crate::{BusError, os};
 
 /// Receives a topic; blocks on its notifications.
 pub struct Inlet<H: Header> {
-    pub(super) ends: InletEnds<H>,
+    /// Before `ends`, so it is dropped first: an outlet sends its stream
+    /// only while it has more subscribers than board readers
+    /// ([`super::Outlet::follow`]), and an inlet that went with its
+    /// subscriber first would, for a moment, hide a recorder's.
     pub(super) board: RefCell<Board<H>>,
+    pub(super) ends: InletEnds<H>,
     pub(super) topic: Topic<H>,
     pub(super) wake: WakePath,
     /// The last wait consumed the notification already.
@@ -34,12 +38,12 @@ pub(super) enum InletEnds<H: Header> {
 }
 
 /// Finds the board of a topic's live publisher unless it is the one the
-/// given node writes; its flag: [`board::reader`]'s `seen`.
+/// given node writes; its flag: `seen` of `crate::board::reader`.
 pub(super) type FindBoard<H> = Box<dyn Fn(Option<UniqueNodeId>, bool) -> Option<Box<dyn Read<H>>>>;
 
 /// Where an inlet reads.
 pub(super) enum Board<H: Header> {
-    /// The stream ([`Bus::inlet`], or a control topic whose outlet keeps
+    /// The stream ([`super::Bus::inlet`], or a control topic whose outlet keeps
     /// no board).
     Stream,
     /// A control topic's board (none yet: not made when the inlet was, or

@@ -109,7 +109,7 @@ impl<H: Header> Outlet<H> {
     }
 
     /// The second step of [`Self::publish`]: wakes the loop's inlets
-    /// ([`Bus::latest`]).
+    /// ([`super::Bus::latest`]).
     pub fn notify(&self) -> Result<(), BusError> {
         match &self.ends {
             OutletEnds::Socket((_, control, ..), _) => control.notify().map(|_| ()),
