@@ -44,6 +44,18 @@ use super::message::{Header, Message};
 /// holds it, so a read copies less than twice what it needs.
 pub const CLASSES: [usize; 4] = [16, 64, 256, 1024];
 
+/// The writer and the reader of each slot size of [`CLASSES`], in its order.
+fn slots<S: Service + 'static, H: Header>() -> [(WriterOf<S, H>, ReaderOf<S, H>); CLASSES.len()] {
+    [
+        (open_writer::<S, H, 16>, entry_of::<S, H, 16>),
+        (open_writer::<S, H, 64>, entry_of::<S, H, 64>),
+        (open_writer::<S, H, 256>, entry_of::<S, H, 256>),
+        (open_writer::<S, H, 1024>, entry_of::<S, H, 1024>),
+    ]
+}
+type WriterOf<S, H> = fn(&Node<S>, &str) -> Result<Box<dyn Write<H>>, BusError>;
+type ReaderOf<S, H> = fn(ReaderEnds<S>, bool) -> Result<Box<dyn Read<H>>, ReaderEnds<S>>;
+
 /// The one key of a topic's board.
 const KEY: u64 = 0;
 
@@ -74,11 +86,6 @@ impl<H: Header, const N: usize> Slot<H, N> {
 /// The name of the board of `topic` that node `writer` writes.
 fn board_name(topic: &str, writer: &UniqueNodeId) -> Result<ServiceName, BusError> {
     ServiceName::new(&format!("{topic}/latest/{writer}")).map_err(|e| BusError::new(topic, e))
-}
-
-/// The slot size of a message of `values` values, if any holds it.
-pub fn class(values: usize) -> Option<usize> {
-    CLASSES.into_iter().find(|&n| values <= n)
 }
 
 /// Writes a topic's newest message.
@@ -176,19 +183,16 @@ pub(crate) fn writer<S: Service + 'static, H: Header>(
     topic: &str,
     values: usize,
 ) -> Result<Option<Box<dyn Write<H>>>, BusError> {
-    Ok(Some(match class(values) {
-        Some(16) => Box::new(open_writer::<S, H, 16>(node, topic)?),
-        Some(64) => Box::new(open_writer::<S, H, 64>(node, topic)?),
-        Some(256) => Box::new(open_writer::<S, H, 256>(node, topic)?),
-        Some(_) => Box::new(open_writer::<S, H, 1024>(node, topic)?),
-        None => return Ok(None),
-    }))
+    match CLASSES.iter().position(|&n| values <= n) {
+        Some(class) => Ok(Some(slots::<S, H>()[class].0(node, topic)?)),
+        None => Ok(None),
+    }
 }
 
 fn open_writer<S: Service + 'static, H: Header, const N: usize>(
     node: &Node<S>,
     topic: &str,
-) -> Result<BoardWriter<S, H, N>, BusError> {
+) -> Result<Box<dyn Write<H>>, BusError> {
     let board = node
         .service_builder(&board_name(topic, node.id())?)
         .blackboard_creator::<u64>()
@@ -199,7 +203,7 @@ fn open_writer<S: Service + 'static, H: Header, const N: usize>(
         .map_err(|e| BusError::new(topic, e))?;
     let writer = board.writer_builder().create().map_err(|e| BusError::new(topic, e))?;
     let entry = writer.entry::<Slot<H, N>>(&KEY).map_err(|e| BusError::new(topic, e))?;
-    Ok(BoardWriter { entry, slot: RefCell::new(Slot::unwritten()), _writer: writer, board })
+    Ok(Box::new(BoardWriter { entry, slot: RefCell::new(Slot::unwritten()), _writer: writer, board }))
 }
 
 /// The reading end of the board of the first of `writers` (the topic's
@@ -215,9 +219,9 @@ pub(crate) fn reader<S: Service + 'static, H: Header>(
     current: Option<UniqueNodeId>,
     seen: bool,
 ) -> Option<Box<dyn Read<H>>> {
-    writers.iter().find_map(|&writer| {
+    writers.iter().filter(|&&writer| current != Some(writer)).find_map(|&writer| {
         let board = node.service_builder(&board_name(topic, &writer).ok()?).blackboard_opener::<u64>().open().ok()?;
-        (current != Some(writer)).then(|| open_reader(board, writer, seen)).flatten()
+        open_reader(board, writer, seen)
     })
 }
 
@@ -228,20 +232,14 @@ fn open_reader<S: Service + 'static, H: Header>(
 ) -> Option<Box<dyn Read<H>>> {
     let reader = board.reader_builder().create().ok()?;
     // The entry's type says its slot: try each.
-    let ends = (reader, board, writer);
-    let ends = match entry_of::<S, H, 16>(ends, seen) {
-        Ok(read) => return Some(read),
-        Err(ends) => ends,
-    };
-    let ends = match entry_of::<S, H, 64>(ends, seen) {
-        Ok(read) => return Some(read),
-        Err(ends) => ends,
-    };
-    let ends = match entry_of::<S, H, 256>(ends, seen) {
-        Ok(read) => return Some(read),
-        Err(ends) => ends,
-    };
-    entry_of::<S, H, 1024>(ends, seen).ok()
+    let mut ends = (reader, board, writer);
+    for (_, entry_of) in slots::<S, H>() {
+        match entry_of(ends, seen) {
+            Ok(read) => return Some(read),
+            Err(back) => ends = back,
+        }
+    }
+    None
 }
 
 type ReaderEnds<S> = (Reader<S, u64>, PortFactory<S, u64>, UniqueNodeId);
