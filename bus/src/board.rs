@@ -41,12 +41,17 @@ use super::BusError;
 use super::message::{Header, Message};
 
 /// The slot sizes, values: a message of `n` values takes the first that
-/// holds it, so a read copies less than twice what it needs.
-pub const CLASSES: [usize; 4] = [16, 64, 256, 1024];
+/// holds it, so a read copies at most four times the values it needs (or
+/// four values). The smallest holds the cart's state sample (4 values) and
+/// command (1): a write and a read then move 96 bytes, where the next size
+/// up moves 192 (at 1 kHz, lines gone cold: `raw-chain --phases`, 5 runs of
+/// each in turn, read in 0.28 and 0.34 µs against 0.37 and 0.38).
+pub const CLASSES: [usize; 5] = [4, 16, 64, 256, 1024];
 
 /// The writer and the reader of each slot size of [`CLASSES`], in its order.
 fn slots<S: Service + 'static, H: Header>() -> [(WriterOf<S, H>, ReaderOf<S, H>); CLASSES.len()] {
     [
+        (open_writer::<S, H, 4>, entry_of::<S, H, 4>),
         (open_writer::<S, H, 16>, entry_of::<S, H, 16>),
         (open_writer::<S, H, 64>, entry_of::<S, H, 64>),
         (open_writer::<S, H, 256>, entry_of::<S, H, 256>),
