@@ -38,6 +38,26 @@ pub fn sleep_until_ns(deadline_ns: u64) -> bool {
     rc == 0
 }
 
+/// A span of `CLOCK_MONOTONIC` that is a whole number of the kernel's
+/// scheduler ticks for every `CONFIG_HZ` Linux offers (100, 250, 300,
+/// 1000): the kernel aligns its periodic tick to multiples of its tick
+/// period in that clock (`/proc/timer_list` shows `tick_nohz_handler`
+/// expiring on them; `skew_tick=1` shifts the other CPUs', not CPU 0's).
+pub const KERNEL_TICK_GRID_NS: u64 = 20_000_000;
+
+/// The first deadline of a clock of period `period_ns` started at
+/// `now_ns`: at least a period away, half a period after a multiple of
+/// [`KERNEL_TICK_GRID_NS`]. Every deadline `first + k * period` is then
+/// at least half a period from the kernel's tick whenever the period
+/// divides the tick's (1, 2, 5, 10 kHz against 250 Hz): the tick fires
+/// mid-way between two deadlines, after the loop's hops have run. At a
+/// random phase it could land inside every fourth 1 kHz tick's hops, and
+/// then every chain's p99 rose, the floor's too (docs/latency.md, "The
+/// kernel's tick").
+pub fn first_deadline_ns(now_ns: u64, period_ns: u64) -> u64 {
+    (now_ns + period_ns).div_ceil(KERNEL_TICK_GRID_NS) * KERNEL_TICK_GRID_NS + period_ns / 2
+}
+
 /// Sleeps until `deadline_ns` as [`sleep_until_ns`] does, through any
 /// interruption, unless SIGINT or SIGTERM arrived (before the sleep or
 /// during it): then returns false at once. A pacing loop calls it every
@@ -234,6 +254,43 @@ pub fn usage() -> Usage {
 
 #[cfg(test)]
 mod tests {
+    /// The distance from `t` to the nearest tick of a kernel at `hz`.
+    fn from_tick(t: u64, hz: u64) -> u64 {
+        let tick = 1_000_000_000 / hz;
+        (t % tick).min(tick - t % tick)
+    }
+
+    /// Oracle: every deadline of the first few seconds, against every
+    /// tick of kernels at 100, 250 and 1000 Hz, checked one by one.
+    #[test]
+    fn deadlines_keep_half_a_period_from_the_kernels_tick() {
+        for rate in [1000u64, 2000, 5000, 10_000] {
+            let period = 1_000_000_000 / rate;
+            for now in [0, 1, 3_999_999, 86_487_421_234_567] {
+                let first = super::first_deadline_ns(now, period);
+                assert!(
+                    first >= now + period && first < now + period + super::KERNEL_TICK_GRID_NS + period,
+                    "{rate} Hz"
+                );
+                for k in 0..3 * rate {
+                    for hz in [100, 250, 1000] {
+                        let away = from_tick(first + k * period, hz);
+                        assert!(away >= period / 2, "{rate} Hz, tick {k}, HZ {hz}: {away} ns from the kernel's tick");
+                    }
+                }
+            }
+        }
+    }
+
+    /// At 300 Hz (a tick of 3.33 ms, which 1 ms does not divide) a 1 kHz
+    /// deadline still keeps a sixth of a millisecond from the tick.
+    #[test]
+    fn a_300_hz_tick_stays_a_sixth_of_a_period_away() {
+        let first = super::first_deadline_ns(5, 1_000_000);
+        let nearest = (0..3000).map(|k| from_tick(first + k * 1_000_000, 300)).min().expect("ticks");
+        assert!((166_000..=166_667).contains(&nearest), "{nearest} ns");
+    }
+
     /// The kernel's own account of a thread's slice (`se.slice` in
     /// /proc/thread-self/sched, in ns) is what [`super::request_slice`]
     /// asked for and reported (Linux 6.12 on, as on this machine).

@@ -115,7 +115,7 @@ fn publish(hops: &SharedHops, k: u64) -> u64 {
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
 fn wall(hops: &SharedHops, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
     let period = 1_000_000_000 / u64::from(rate);
-    let t0 = os::monotonic_ns() + period;
+    let t0 = os::first_deadline_ns(os::monotonic_ns(), period);
     let mut published = vec![0u64; ticks as usize];
     let (mut misses, mut late, mut answered) = (0, 0, 0u32);
     sleep_until(t0)?;

@@ -162,7 +162,7 @@ fn publish(ends: &mut Ends, k: u64) -> Result<(), Failure> {
 /// Tick k+1 is due at `T0 + (k+1) / rate`; its command must be back by then.
 fn wall(ends: &mut Ends, stats: &mut RunStats, rate: u32, ticks: u64) -> Result<(u64, u64), Failure> {
     let period = 1_000_000_000 / u64::from(rate);
-    let t0 = os::monotonic_ns() + period;
+    let t0 = os::first_deadline_ns(os::monotonic_ns(), period);
     let (mut misses, mut late) = (0, 0);
     sleep_until(t0)?;
     publish(ends, 0)?;

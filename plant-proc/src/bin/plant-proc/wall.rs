@@ -1,5 +1,6 @@
 //! Wall-clock mode: tick k+1 is due at `T0 + (k+1) / rate` (absolute
-//! deadlines, timer slack 1 ns). Waking at that deadline, the plant takes
+//! deadlines, timer slack 1 ns; T0 half a period off the kernel's tick,
+//! `bus::os::first_deadline_ns`). Waking at that deadline, the plant takes
 //! in the commands that arrived since, each at the instant it was
 //! published (the sample is in the plant's shared memory from then on),
 //! closes tick k by the tick policy, then publishes the measurement of
@@ -39,7 +40,7 @@ pub fn prepare(rt: bool) {
 pub fn run(ports: &Ports, run: &mut Run, ticks: u64, announcer: &mut Announcer) -> Result<(), Failure> {
     let period = run.sim().period_ns();
     let mut reported_until = 0; // the last stall's catch-up, reported once
-    let t0 = os::monotonic_ns() + period;
+    let t0 = os::first_deadline_ns(os::monotonic_ns(), period);
     sleep_until(t0)?;
     ports.publish_measurement(run).map_err(Failure::failed)?;
     for k in 0..ticks {
