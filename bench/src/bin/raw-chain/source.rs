@@ -87,7 +87,8 @@ pub fn run(args: &SourceArgs, domain: &Domain, startup: Duration) -> Result<(), 
     let ticks = ticks(args)?;
     let bus = Bus::join(domain, super::SOURCE).map_err(Failure::failed)?;
     let mut ends = Ends {
-        commands: bus.latest(COMMAND).map_err(Failure::failed)?,
+        // As plant-proc: every command, from the stream.
+        commands: bus.inlet(COMMAND, 64).map_err(Failure::failed)?,
         samples: bus.outlet(MEASUREMENT, 2 * super::DOF).map_err(Failure::failed)?,
         phases: args.phases.then(Phases::default),
     };

@@ -8,6 +8,9 @@ use bus::{Bus, BusError, Domain, Inlet, Outlet, nodes, os};
 use plant_proc::policy::{Notice, PolicyConfig};
 use plant_proc::run::Run;
 
+/// The commands the plant's inlet keeps between two of its drains.
+const COMMANDS_KEPT: usize = 64;
+
 pub struct Ports {
     pub bus: Bus,
     pub commands: Inlet<CommandHeader>,
@@ -20,7 +23,10 @@ impl Ports {
     pub fn open(domain: &Domain, dof: usize) -> Result<Self, BusError> {
         let bus = Bus::join(domain, nodes::PLANT)?;
         Ok(Self {
-            commands: bus.latest(COMMAND)?,
+            // Every command, not the newest (a board's): a late one and its
+            // successor can land in one tick, and the tick policy, the
+            // timing trace and a replay of it must see both.
+            commands: bus.inlet(COMMAND, COMMANDS_KEPT)?,
             measurement: bus.outlet(MEASUREMENT, 2 * dof)?,
             events: bus.outlet(EVENTS, 0)?,
             bus,
