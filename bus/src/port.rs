@@ -68,8 +68,11 @@ const fn topic<T>(name: &'static str, board: bool) -> Topic<T> {
 pub const MEASUREMENT: Topic<StateHeader> = topic("pdp/plant/measurement", true);
 /// The sensor sample (measurement plus noise).
 pub const SENSOR: Topic<StateHeader> = topic("pdp/noise/sensor", true);
-/// The controller's command.
-pub const COMMAND: Topic<CommandHeader> = topic("pdp/controller/command", true);
+/// The controller's command. No board: the plant takes in every command
+/// from the stream (a late one and its successor can land in one tick, and
+/// the tick policy and a replay must see both), at its next deadline, off
+/// the loop's path.
+pub const COMMAND: Topic<CommandHeader> = topic("pdp/controller/command", false);
 /// Plant events (deadline misses, end of run).
 pub const EVENTS: Topic<PlantEvent> = topic("pdp/plant/events", false);
 
