@@ -122,6 +122,8 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         ),
         ("bench-latency.sh", vec!["--slices", "short"], "bench-latency: --slices \"short\": use one of chain, kernel"),
         ("hop-phases.sh", vec!["--slices", "short"], "hop-phases: --slices \"short\": use one of chain, kernel"),
+        ("hop-trace.sh", vec!["--slices", "short"], "hop-trace: --slices \"short\": use one of chain, kernel"),
+        ("hop-trace.sh", vec!["--rate", "0"], "hop-trace: --rate 0: a whole rate in Hz"),
         (
             "bench-latency.sh",
             vec!["--wake-paths", "futex,poll"],
