@@ -124,6 +124,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         ("hop-phases.sh", vec!["--slices", "short"], "hop-phases: --slices \"short\": use one of chain, kernel"),
         ("hop-trace.sh", vec!["--slices", "short"], "hop-trace: --slices \"short\": use one of chain, kernel"),
         ("hop-trace.sh", vec!["--rate", "0"], "hop-trace: --rate 0: a whole rate in Hz"),
+        ("hop-footprint.sh", vec!["--windows", "3"], "hop-footprint: unknown option --windows"),
         (
             "bench-latency.sh",
             vec!["--wake-paths", "futex,poll"],

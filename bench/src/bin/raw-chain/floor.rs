@@ -33,7 +33,9 @@ fn words(bytes: usize) -> usize {
 
 /// A child: copies each message of hop `from` onto hop `to` until STOP (0),
 /// or until `from` is silent for [`SILENCE`] (1); with `phases`, prints the
-/// phases of its hops at the end.
+/// phases of its hops at the end. Kept out of line, so that
+/// `scripts/hop-footprint.sh --instructions` can count its instructions.
+#[inline(never)]
 fn relay(hops: &SharedHops, (from, to): (usize, usize), words: usize, phases: Option<&str>) -> i32 {
     let mut buffer = [0u64; PAYLOAD_WORDS];
     let mut seen = 0;

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# What a relay runs in a tick: the relays of the operating system's floor
+# and of the raw iceoryx2 chain (futex wake path), each under valgrind's
+# callgrind, counting only inside the relay loop, 10 s at 200 Hz. Prints,
+# per relay, the instructions a hop and the distinct code lines and pages
+# it runs on every hop (scripts/lib/footprint.py) as a markdown table (also
+# DIR/report.md); --publish stamps it into docs/. On caches gone cold
+# between two ticks, each line is a fetch and each page a walk
+# (docs/latency.md, "Where the time goes"). Deterministic: the counts do
+# not depend on the machine's load.
+#
+#   scripts/hop-footprint.sh [--out DIR] [--publish docs/NAME.md]
+#
+# Needs valgrind.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/lib/env.sh
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+die() { echo "hop-footprint: $*" >&2; exit 2; }
+
+invocation="scripts/hop-footprint.sh $*"
+out=out/hop-footprint publish=
+while [ $# -gt 0 ]; do
+    case "$1" in -h|--help) usage; exit 0;; esac
+    [ $# -ge 2 ] || die "$1: needs a value (see --help)"
+    case "$1" in
+        --out) out=$2;; --publish) publish=$2;;
+        *) die "unknown option $1 (see --help)";;
+    esac
+    shift 2
+done
+command -v valgrind >/dev/null || die "valgrind: not found (its callgrind counts the instructions)"
+if [ -z "${PDP_BIN:-}" ]; then
+    build_stack >/dev/null 2>&1 || build_stack
+    PDP_BIN=$BIN
+fi
+mkdir -p "$out"
+rm -f "$out"/callgrind.* "$out"/*.log
+rate=200 duration=10
+# callgrind RELAY-FUNCTION LOG CMD...: CMD under callgrind, collecting only
+# inside the relay loop (each forked relay writes a file of its own).
+callgrind() {
+    local fn=$1 log=$2
+    shift 2
+    valgrind --tool=callgrind --toggle-collect="$fn" --dump-instr=yes --compress-pos=no --compress-strings=no \
+        --callgrind-out-file="$out/callgrind.%p" "$@" 2> "$log"
+}
+
+step "floor under callgrind ($rate Hz, $duration s)"
+callgrind raw_chain::floor::relay "$out/floor.callgrind.log" \
+    "$PDP_BIN/raw-chain" floor --rate "$rate" --duration "$duration" >/dev/null ||
+    { tail -3 "$out/floor.callgrind.log" >&2; exit 1; }
+step "raw chain's relays under callgrind"
+domain="hf$$" pids=()
+bus=(--domain "$domain" --wake-path futex)
+for role in answer forward; do
+    callgrind bus::relay::relay "$out/raw-$role.callgrind.log" "$PDP_BIN/raw-chain" "${bus[@]}" "$role" & pids+=($!)
+done
+"$PDP_BIN/raw-chain" "${bus[@]}" source --rate "$rate" --duration "$duration" 2> "$out/raw-source.log" ||
+    { cat "$out/raw-source.log" >&2; kill "${pids[@]}" 2>/dev/null; exit 1; }
+for _ in $(seq 300); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
+kill "${pids[@]}" 2>/dev/null || true
+wait "${pids[@]}" 2>/dev/null || true
+"$PDP_BIN/pdp-domain" clean --domain "$domain" >/dev/null 2>&1 || true
+
+python3 scripts/lib/footprint.py "$out" $((rate * duration)) | tee "$out/report.md"
+rm -f "$out"/callgrind.*
+[ -z "$publish" ] || scripts/lib/publish-report.sh "$out" "$publish" "$invocation"

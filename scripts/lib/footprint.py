@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""The table of scripts/hop-footprint.sh: what each relay runs in a tick,
+from the callgrind files of DIR (`--dump-instr=yes`, collected inside the
+relay loop only).
+
+    footprint.py DIR TICKS
+
+Per relay: the instructions it ran per hop it served (the raw chain's
+relays say how many in their closing line; the floor's serve every one of
+TICKS), and the code it ran on every hop: the distinct 64-byte lines and
+4 KiB pages holding the instructions that ran at least once a hop (each
+executable object apart), the lines a cold instruction cache fetches and
+the pages a cold TLB walks for.
+"""
+import glob
+import re
+import sys
+
+out, ticks = sys.argv[1], int(sys.argv[2])
+COST = re.compile(r"^(0x[0-9a-f]+) \d+ (\d+)$")
+
+
+def counts(path):
+    """Instructions executed at each (object, address) of a callgrind file
+    (the self cost lines; a call's inclusive cost line is skipped)."""
+    found, obj, after_call = {}, None, False
+    for line in open(path):
+        if line.startswith("ob="):
+            obj = line[3:].strip()
+        elif line.startswith("calls="):
+            after_call = True
+        else:
+            m = COST.match(line)
+            if m:
+                if not after_call:
+                    key = (obj, int(m.group(1), 16))
+                    found[key] = found.get(key, 0) + int(m.group(2))
+                after_call = False
+    return found
+
+
+def footprint(path, hops):
+    found = counts(path)
+    every = [key for key, n in found.items() if n >= hops]
+    lines = {(obj, addr >> 6) for obj, addr in every}
+    pages = {(obj, addr >> 12) for obj, addr in every}
+    return sum(found.values()) / hops, len(lines), len(pages)
+
+
+def header(path):
+    """The command and the instruction total of a callgrind file."""
+    text = open(path).read(4096)
+    return re.search(r"^cmd: (.*)$", text, re.M).group(1), int(re.search(r"^summary: (\d+)", text, re.M).group(1))
+
+
+def pid_of(log):
+    m = re.search(r"^==(\d+)== Command", open(log).read(), re.M)
+    return int(m.group(1))
+
+
+print("\nwhat a relay runs in a tick (its relay loop under callgrind, 200 Hz, 10 s)\n")
+print("| chain | relay | instructions a hop | code lines | code pages |")
+print("|---|---|---|---|---|")
+# The floor's relays are its forked children, forward first; the source's
+# own file collected nothing (it never enters the relay loop).
+floor = sorted(
+    int(path.rsplit(".", 1)[1])
+    for path in glob.glob(f"{out}/callgrind.*")
+    if " floor " in header(path)[0] + " " and header(path)[1] > 0
+)
+if len(floor) != 2:
+    sys.exit(f"footprint: {out}: found {len(floor)} relays of the floor, not 2")
+for role, pid in zip(["forward", "answer"], floor):
+    instructions, lines, pages = footprint(f"{out}/callgrind.{pid}", ticks)
+    print(f"| floor | {role} | {instructions:.0f} | {lines} | {pages} |")
+for role in ["forward", "answer"]:
+    log = f"{out}/raw-{role}.callgrind.log"
+    served = re.search(r": end of run: (\d+) samples in", open(log).read())
+    if not served:
+        sys.exit(f"footprint: {log}: no closing line (did the relay end cleanly?)")
+    instructions, lines, pages = footprint(f"{out}/callgrind.{pid_of(log)}", int(served.group(1)))
+    print(f"| raw | {role} | {instructions:.0f} | {lines} | {pages} |")
