@@ -6,8 +6,8 @@
 # it runs on every hop (scripts/lib/footprint.py) as a markdown table (also
 # DIR/report.md); --publish stamps it into docs/. On caches gone cold
 # between two ticks, each line is a fetch and each page a walk
-# (docs/latency.md, "Where the time goes"). Deterministic: the counts do
-# not depend on the machine's load.
+# (docs/latency.md, "Where the time goes"). The counts hardly move with
+# the machine's load (a line or a page from run to run).
 #
 #   scripts/hop-footprint.sh [--out DIR] [--publish docs/NAME.md]
 #
