@@ -65,15 +65,16 @@ traced() {
 }
 # The raw chain's three processes, started as bench-latency.sh starts them.
 raw_chain() {
-    local domain=$1 pids=()
+    local domain=$1 pids=() status=0
     local bus=(--domain "$domain" --wake-path futex)
     "$PDP_BIN/raw-chain" "${bus[@]}" ${relay:+--cpu "$relay"} ${answer:+--slice-us "$answer"} answer 2>/dev/null & pids+=($!)
     "$PDP_BIN/raw-chain" "${bus[@]}" ${relay:+--cpu "$relay"} ${forward:+--slice-us "$forward"} forward 2>/dev/null & pids+=($!)
-    "$PDP_BIN/raw-chain" "${bus[@]}" ${clock:+--cpu "$clock"} source --rate "$rate" --duration "$duration" || true
+    "$PDP_BIN/raw-chain" "${bus[@]}" ${clock:+--cpu "$clock"} source --rate "$rate" --duration "$duration" || status=$?
     for _ in $(seq 50); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
     kill "${pids[@]}" 2>/dev/null || true
     wait "${pids[@]}" 2>/dev/null || true
     "$PDP_BIN/pdp-domain" clean --domain "$domain" >/dev/null 2>&1 || true
+    return "$status"
 }
 export -f raw_chain
 export PDP_BIN rate duration clock relay forward answer
