@@ -13,8 +13,8 @@ executable object apart), the lines a cold instruction cache fetches and
 the pages a cold TLB walks for. Then the same instructions by whose code
 they are: iceoryx2's crates, the project's (bus, raw-chain), Rust's
 standard library (its generics inlined into a function count as that
-function's crate's when they are iceoryx2's or the project's) and libc
-with the loader and the vDSO.
+function's crate's when they are iceoryx2's or the project's), other
+crates and libc with the loader and the vDSO.
 """
 import glob
 import re
@@ -24,20 +24,21 @@ out, ticks = sys.argv[1], int(sys.argv[2])
 COST = re.compile(r"^(0x[0-9a-f]+) \d+ (\d+)$")
 
 
-OWNERS = ["iceoryx2", "project", "std", "libc"]
+OWNERS = ["iceoryx2", "project", "std", "other crates", "libc"]
 
 
 def owner(obj, source, function):
-    """Whose code an instruction is: by its source file, or, for Rust's
-    library inlined into a function, by the function's crate."""
+    """Whose code an instruction is: by its source file (a crate from the
+    registry, Rust's library, or else the project's), or, for Rust's
+    library inlined into a function and code without a file, by the
+    function's crate."""
     if obj and not obj.endswith("raw-chain"):
         return "libc"
-    for path, who in ((source, None), (function, None)):
-        crate = re.search(r"/([a-z0-9_-]+)-\d+\.\d+\.\d+/src/", path or "")
-        if crate:
-            return "iceoryx2" if crate.group(1).startswith("iceoryx2") else "std"
-        if path and "/work/" in path:
-            return "project"
+    crate = re.search(r"/registry/src/[^/]+/([a-z0-9_-]+)-\d+\.\d+\.\d+", source or "")
+    if crate:
+        return "iceoryx2" if crate.group(1).startswith("iceoryx2") else "other crates"
+    if source and source.startswith("/") and not source.startswith("/rustc/"):
+        return "project"
     name = (function or "").lstrip("<")
     if name.startswith("iceoryx2"):
         return "iceoryx2"
@@ -100,11 +101,8 @@ print("|---|---|---|---|---|")
 by_owner = []
 # The floor's relays are its forked children, forward first; the source's
 # own file collected nothing (it never enters the relay loop).
-floor = sorted(
-    int(path.rsplit(".", 1)[1])
-    for path in glob.glob(f"{out}/callgrind.*")
-    if " floor " in header(path)[0] + " " and header(path)[1] > 0
-)
+files = {int(path.rsplit(".", 1)[1]): header(path) for path in glob.glob(f"{out}/callgrind.*")}
+floor = sorted(pid for pid, (cmd, total) in files.items() if " floor " in f"{cmd} " and total > 0)
 if len(floor) != 2:
     sys.exit(f"footprint: {out}: found {len(floor)} relays of the floor, not 2")
 for role, pid in zip(["forward", "answer"], floor):
