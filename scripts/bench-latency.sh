@@ -14,12 +14,12 @@
 # report into docs/.
 #
 #   scripts/bench-latency.sh [--rates 1000,2000,5000,10000] [--duration S]
-#       [--repeats N] [--wake-paths futex,fd-poll,timed-wait]
+#       [--repeats N] [--wake-paths lane,futex,fd-poll,timed-wait]
 #       [--placement none|one|split] [--slices chain|kernel] [--rt]
 #       [--out DIR] [--publish docs/NAME.md]
 #
 # --wake-paths: the event concepts and waits to compare (src: bus::wake;
-# default futex, the stack's). --placement puts every run's processes on
+# default lane, the stack's). --placement puts every run's processes on
 # CPUs (scripts/lib/placement.sh; default: the stack's defaults, one CPU);
 # --slices gives the processes of all three chains the time slices of a
 # stack's placement.slices by role (default chain: the relays ask for
@@ -33,7 +33,7 @@ usage() { sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
 invocation="scripts/bench-latency.sh $*"
-rates=1000,2000,5000,10000 duration=10 repeats=3 placement= slices=chain wakes=futex rt= out=out/bench-latency publish=
+rates=1000,2000,5000,10000 duration=10 repeats=3 placement= slices=chain wakes=lane rt= out=out/bench-latency publish=
 while [ $# -gt 0 ]; do
     case "$1" in --rt|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in

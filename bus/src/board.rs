@@ -28,6 +28,7 @@
 //! protocol may wake twice for one notification).
 
 use std::cell::RefCell;
+use std::time::Duration;
 
 use iceoryx2::identifiers::UniqueNodeId;
 use iceoryx2::port::reader::{BlackboardValue, EntryHandle, Reader};
@@ -38,6 +39,7 @@ use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::blackboard::PortFactory;
 
 use super::BusError;
+use super::lane::Slept;
 use super::message::{Header, Message};
 
 /// The slot sizes, values: a message of `n` values takes the first that
@@ -113,6 +115,12 @@ pub(crate) trait Read<H: Header> {
     fn orphaned(&self) -> bool;
     /// The node that writes the board.
     fn writer(&self) -> UniqueNodeId;
+    /// Sleeps on the board itself until it has news, its writer ends or
+    /// `timeout` passes; `None` if its readers sleep on the topic's
+    /// listener instead (a blackboard's do; a [`super::lane`]'s do not).
+    fn sleep(&self, _timeout: Duration) -> Option<Slept> {
+        None
+    }
 }
 
 struct BoardWriter<S: Service, H: Header, const N: usize> {
@@ -211,23 +219,18 @@ fn open_writer<S: Service + 'static, H: Header, const N: usize>(
     Ok(Box::new(BoardWriter { entry, slot: RefCell::new(Slot::unwritten()), _writer: writer, board }))
 }
 
-/// The reading end of the board of the first of `writers` (the topic's
-/// live publishers) that made one, unless that is `current`'s (`None`
-/// also while no board exists yet). What it holds when opened counts as
-/// read if `seen` (an inlet made after the board: it reads what is
-/// written from now on), as new if not (the board came after the inlet,
-/// so all of it did).
+/// The reading end of the board that node `writer` writes, if it made
+/// one. What it holds when opened counts as read if `seen` (an inlet made
+/// after the board: it reads what is written from now on), as new if not
+/// (the board came after the inlet, so all of it did).
 pub(crate) fn reader<S: Service + 'static, H: Header>(
     node: &Node<S>,
     topic: &str,
-    writers: &[UniqueNodeId],
-    current: Option<UniqueNodeId>,
+    writer: UniqueNodeId,
     seen: bool,
 ) -> Option<Box<dyn Read<H>>> {
-    writers.iter().filter(|&&writer| current != Some(writer)).find_map(|&writer| {
-        let board = node.service_builder(&board_name(topic, &writer).ok()?).blackboard_opener::<u64>().open().ok()?;
-        open_reader(board, writer, seen)
-    })
+    let board = node.service_builder(&board_name(topic, &writer).ok()?).blackboard_opener::<u64>().open().ok()?;
+    open_reader(board, writer, seen)
 }
 
 fn open_reader<S: Service + 'static, H: Header>(

@@ -11,6 +11,26 @@
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::time::Duration;
 
+/// Sleeps on `word` while it holds `expected`, for at most `timeout`
+/// (relative; `None`: no limit): one `FUTEX_WAIT`, on a word of shared
+/// memory or not. `Err` holds the call's error number: `EAGAIN` (the word
+/// had moved), `ETIMEDOUT` or `EINTR` (a signal).
+pub fn wait_while(word: &AtomicU32, expected: u32, timeout: Option<Duration>) -> Result<(), i32> {
+    let ts = timeout.map(|t| libc::timespec { tv_sec: t.as_secs() as libc::time_t, tv_nsec: t.subsec_nanos() as _ });
+    let ts = ts.as_ref().map_or(std::ptr::null(), |t| t as *const libc::timespec);
+    // SAFETY: FUTEX_WAIT on a live atomic word with a valid (or null)
+    // relative timeout; it returns at once if the word no longer holds
+    // `expected`, and writes no memory.
+    let rc = unsafe { libc::syscall(libc::SYS_futex, word.as_ptr(), libc::FUTEX_WAIT, expected, ts, 0, 0) };
+    if rc == -1 { Err(std::io::Error::last_os_error().raw_os_error().unwrap_or(0)) } else { Ok(()) }
+}
+
+/// Wakes up to `sleepers` processes asleep on `word`: one `FUTEX_WAKE`.
+pub fn wake(word: &AtomicU32, sleepers: i32) {
+    // SAFETY: FUTEX_WAKE on a live atomic word; no memory is written.
+    unsafe { libc::syscall(libc::SYS_futex, word.as_ptr(), libc::FUTEX_WAKE, sleepers, 0, 0, 0) };
+}
+
 /// A futex word and the payload and stamp that go with it, one per hop.
 #[repr(C)]
 pub struct Hop {
@@ -93,8 +113,7 @@ impl Hop {
 
     /// The second half of [`Self::put`]: wakes the sleeper.
     pub fn wake(&self) {
-        // SAFETY: FUTEX_WAKE on a word of the shared mapping.
-        unsafe { libc::syscall(libc::SYS_futex, self.sequence.as_ptr(), libc::FUTEX_WAKE, 1, 0, 0, 0) };
+        wake(&self.sequence, 1);
     }
 
     /// Sleeps until the hop holds a message other than `seen`, or `timeout`
@@ -107,22 +126,8 @@ impl Hop {
             if now != seen || clock >= deadline {
                 return now;
             }
-            let left = deadline - clock;
-            let ts =
-                libc::timespec { tv_sec: (left / 1_000_000_000) as libc::time_t, tv_nsec: (left % 1_000_000_000) as _ };
-            // SAFETY: FUTEX_WAIT on a word of the shared mapping; it
-            // returns at once if the word no longer holds `seen`.
-            unsafe {
-                libc::syscall(
-                    libc::SYS_futex,
-                    self.sequence.as_ptr(),
-                    libc::FUTEX_WAIT,
-                    seen,
-                    &ts as *const libc::timespec,
-                    0,
-                    0,
-                )
-            };
+            // A timeout, a signal or a moved word: the loop looks again.
+            let _ = wait_while(&self.sequence, seen, Some(Duration::from_nanos(deadline - clock)));
         }
     }
 

@@ -106,8 +106,7 @@ impl<E: EventState, S: DynamicStorage<State<E, FutexWord>>> HandlerInterface<E, 
     fn notify(&self) -> Result<(), NotifierNotifyError> {
         let word = self.word();
         if word.swap(1, Ordering::Release) == 0 {
-            // SAFETY: FUTEX_WAKE on a word of a shared mapping; no memory is written.
-            unsafe { libc::syscall(libc::SYS_futex, word.as_ptr(), libc::FUTEX_WAKE, 1, 0, 0, 0) };
+            super::futex::wake(word, 1);
         }
         Ok(())
     }
@@ -128,23 +127,13 @@ impl<E, S> FutexWaiter<E, S> {
                 None => None,
                 Some(deadline) => match deadline.checked_sub(super::os::monotonic_ns()) {
                     None | Some(0) => return Ok(()),
-                    Some(left) => Some(libc::timespec {
-                        tv_sec: (left / 1_000_000_000) as libc::time_t,
-                        tv_nsec: (left % 1_000_000_000) as libc::c_long,
-                    }),
+                    Some(left) => Some(Duration::from_nanos(left)),
                 },
             };
-            let timespec = left.as_ref().map_or(std::ptr::null(), |t| t as *const libc::timespec);
-            // SAFETY: FUTEX_WAIT on a word of a shared mapping with a valid
-            // (or null) relative timeout; it returns at once if the word is
-            // no longer 0.
-            let rc = unsafe { libc::syscall(libc::SYS_futex, word.as_ptr(), libc::FUTEX_WAIT, 0, timespec, 0, 0) };
-            if rc == -1 {
-                match std::io::Error::last_os_error().raw_os_error() {
-                    Some(libc::EAGAIN | libc::ETIMEDOUT) => {}
-                    Some(libc::EINTR) => return Err(ListenerWaitError::InterruptSignal),
-                    _ => return Err(ListenerWaitError::InternalFailure),
-                }
+            match super::futex::wait_while(word, 0, left) {
+                Ok(()) | Err(libc::EAGAIN | libc::ETIMEDOUT) => {}
+                Err(libc::EINTR) => return Err(ListenerWaitError::InterruptSignal),
+                Err(_) => return Err(ListenerWaitError::InternalFailure),
             }
         }
     }

@@ -5,6 +5,8 @@
 //! - [`message`]: the message types: `#[repr(C)]` headers and values sized by the plant.
 //! - [`port`]: the topics and their two ends, [`Outlet`] and [`Inlet`].
 //! - [`board`]: the newest message of a control topic, for the loop's hops.
+//! - [`lane`]: the same on a futex word and a slot of the writer's own,
+//!   the hop at the operating system's floor.
 //! - [`wake`]: how the processes wake each other ([`WakePath`]), and
 //!   [`futex_event`], the futex wake-up as an iceoryx2 event concept.
 //! - [`Domain`]: `--domain NAME`, the iceoryx2 prefix that keeps stacks apart.
@@ -22,6 +24,7 @@ mod domain;
 pub mod futex;
 pub mod futex_event;
 pub mod handshake;
+pub mod lane;
 pub mod message;
 pub mod nodes;
 pub mod os;

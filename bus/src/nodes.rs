@@ -44,12 +44,15 @@ pub fn members(domain: &Domain) -> Result<Vec<Member>, BusError> {
     Ok(found)
 }
 
-/// The node ids of the live processes of `domain`.
-pub fn alive_ids(domain: &Domain) -> Result<Vec<iceoryx2::identifiers::UniqueNodeId>, BusError> {
+/// The node ids of the live processes of `domain` (of the dead ones, if
+/// not `alive`).
+pub fn ids(domain: &Domain, alive: bool) -> Result<Vec<iceoryx2::identifiers::UniqueNodeId>, BusError> {
     let mut found = Vec::new();
     Node::<ipc::Service>::list(&domain.config(), |state| {
-        if let NodeState::Alive(view) = &state {
-            found.push(*view.id());
+        match &state {
+            NodeState::Alive(view) if alive => found.push(*view.id()),
+            NodeState::Dead(view) if !alive => found.push(*view.id()),
+            _ => {}
         }
         CallbackProgression::Continue
     })

@@ -1,10 +1,13 @@
 //! Topics, and the two ends of one: an [`Outlet`] publishes then notifies; an
 //! [`Inlet`] blocks on the notification, then drains its subscriber
 //! ("publish, then notify"; nobody busy-polls). A control topic (the loop's
-//! measurement, sensor sample and command) also keeps its newest message on
-//! a [`super::board`], which the loop's own inlets ([`Bus::latest`]) read:
-//! its outlet writes the board and wakes them first, then sends the
-//! stream's sample and wakes the stream's listeners (two event services).
+//! measurement and sensor sample) also keeps its newest message on a
+//! [`super::lane`] (the default wake path) or a [`super::board`], which the
+//! loop's own inlets ([`Bus::latest`]) read: its outlet writes it and wakes
+//! them first, then sends the stream's sample and wakes the stream's
+//! listeners. A lane's readers sleep on the lane itself; a board's, and
+//! a lane's reader that has not found its lane yet, on the topic's control
+//! event service.
 //! The event concept under them, and how the inlet sleeps, is the domain's
 //! [`WakePath`]: each end holds the iceoryx2 ports of that concept's
 //! service type.
@@ -36,11 +39,11 @@ use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::dynamic_config::publish_subscribe::PublisherDetails;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use super::board::{self, Write};
+use super::board;
 use super::futex_event::FutexService;
 use super::message::{CommandHeader, Header, PlantEvent, StateHeader};
 use super::wake::WakePath;
-use super::{BusError, Domain, nodes};
+use super::{BusError, Domain, lane, nodes};
 
 /// A stream: a publish-subscribe service and its event service of the same
 /// name.
@@ -101,12 +104,18 @@ pub fn outlet_bytes<H: Header>(values: usize) -> usize {
 /// A topic's data service and its event service.
 type Services<S, H> = (publish_subscribe::PortFactory<S, [f64], H>, event::PortFactory<S>);
 /// The ports of an outlet (the publisher, the control path's notifier, the
-/// stream's, and the data service, which counts the stream's subscribers),
+/// stream's, the data service, which counts the stream's subscribers, and
+/// the control path's event service, which counts its listeners),
 /// and of an inlet, of service type `S`.
-type SendingPorts<S, H> =
-    (Publisher<S, [f64], H>, Notifier<S>, Notifier<S>, publish_subscribe::PortFactory<S, [f64], H>);
-/// An outlet's ports and its board.
-type OutletParts<S, H> = (SendingPorts<S, H>, Option<Box<dyn Write<H>>>);
+type SendingPorts<S, H> = (
+    Publisher<S, [f64], H>,
+    Notifier<S>,
+    Notifier<S>,
+    publish_subscribe::PortFactory<S, [f64], H>,
+    event::PortFactory<S>,
+);
+/// An outlet's ports and where it keeps the newest message.
+type OutletParts<S, H> = (SendingPorts<S, H>, Newest<H>);
 type ReceivingPorts<S, H> = (Subscriber<S, [f64], H>, Listener<S>);
 /// A sample loaned ahead of its message ([`Outlet::follow`]).
 type Spare<S, H> = RefCell<Option<SampleMutUninit<S, [MaybeUninit<f64>], H>>>;
@@ -143,7 +152,9 @@ impl Bus {
             .signal_handling_mode(SignalHandlingMode::Disabled);
         let created = |e| BusError::new("create node", e);
         let node = match domain.wake_path() {
-            WakePath::Futex => AnyNode::Futex(Rc::new(builder.create::<FutexService>().map_err(created)?)),
+            WakePath::Lane | WakePath::Futex => {
+                AnyNode::Futex(Rc::new(builder.create::<FutexService>().map_err(created)?))
+            }
             WakePath::FdPoll | WakePath::TimedWait => {
                 AnyNode::Socket(Rc::new(builder.create::<ipc::Service>().map_err(created)?))
             }
@@ -159,6 +170,8 @@ impl Bus {
                 wire::say!("{name}: {verb} what {member} left in domain {:?}", domain.name());
             }
         }
+        // A killed writer's lanes are the project's, not iceoryx2's.
+        lane::remove_orphans(domain);
         Ok(Self { node, domain: domain.clone() })
     }
 
@@ -177,20 +190,24 @@ impl Bus {
             values: usize,
         ) -> Result<OutletParts<S, H>, BusError> {
             let ports = outlet_ends(domain, node, topic, values)?;
-            let board = if topic.board { board::writer(node, topic.name, values)? } else { None };
-            Ok((ports, board))
+            let newest = match (topic.board, domain.wake_path()) {
+                (false, _) => Newest::Stream,
+                (true, WakePath::Lane) => Newest::Lane(lane::writer(domain, topic.name, node.id(), values)?),
+                (true, _) => board::writer(node, topic.name, values)?.map_or(Newest::Stream, Newest::Board),
+            };
+            Ok((ports, newest))
         }
-        let (ends, board) = match &self.node {
+        let (ends, newest) = match &self.node {
             AnyNode::Socket(node) => {
-                let (ports, board) = ends(&self.domain, node, topic, values)?;
-                (OutletEnds::Socket(ports, None.into()), board)
+                let (ports, newest) = ends(&self.domain, node, topic, values)?;
+                (OutletEnds::Socket(ports, None.into()), newest)
             }
             AnyNode::Futex(node) => {
-                let (ports, board) = ends(&self.domain, node, topic, values)?;
-                (OutletEnds::Futex(ports, None.into()), board)
+                let (ports, newest) = ends(&self.domain, node, topic, values)?;
+                (OutletEnds::Futex(ports, None.into()), newest)
             }
         };
-        Ok(Outlet { ends, board, topic, values })
+        Ok(Outlet { ends, newest, topic, values })
     }
 
     /// The receiving end of `topic`'s stream: every sample, keeping up to
@@ -218,7 +235,12 @@ impl Bus {
             let (domain, node) = (domain.clone(), Rc::clone(node));
             let find = move |current, seen| {
                 let writers = live_publishers(&domain, &node, topic, |p| p.node_id).ok()?;
-                board::reader(&node, topic.name, &writers, current, seen)
+                writers.into_iter().filter(|&writer| current != Some(writer)).find_map(|writer| {
+                    match domain.wake_path() {
+                        WakePath::Lane => lane::reader(&domain, topic.name, writer, seen),
+                        _ => board::reader(&node, topic.name, writer, seen),
+                    }
+                })
             };
             Board::Latest { read: find(None, true), find: Box::new(find) }
         }
@@ -233,7 +255,15 @@ impl Bus {
             ),
         };
         let wake = self.domain.wake_path();
-        Ok(Inlet { ends, board: RefCell::new(board), topic, wake, consumed: Cell::new(false), woken: Cell::new(false) })
+        Ok(Inlet {
+            ends,
+            board: RefCell::new(board),
+            topic,
+            wake,
+            consumed: Cell::new(false),
+            woken: Cell::new(false),
+            rewire: Cell::new(false),
+        })
     }
 
     /// The slice length each publisher of `topic` of a live process was
@@ -265,6 +295,14 @@ impl Bus {
     }
 }
 
+impl Drop for Bus {
+    /// Removes what killed writers left of the project's own (their lanes:
+    /// iceoryx2 removes its part when a process notices the death).
+    fn drop(&mut self) {
+        lane::remove_orphans(&self.domain);
+    }
+}
+
 /// `what` of each publisher of `topic` in a live process.
 fn live_publishers<S: Service, H: Header, T>(
     domain: &Domain,
@@ -274,7 +312,7 @@ fn live_publishers<S: Service, H: Header, T>(
 ) -> Result<Vec<T>, BusError> {
     let name = ServiceName::new(topic.name).map_err(|e| BusError::new(topic.name, e))?;
     let data = data_service(node, topic, &name)?;
-    let alive = nodes::alive_ids(domain)?;
+    let alive = nodes::ids(domain, true)?;
     let mut found = Vec::new();
     data.dynamic_config().list_publishers(|p| {
         if alive.contains(&p.node_id) {
@@ -375,8 +413,9 @@ fn outlet_ends<S: Service, H: Header>(
         .create()
         .map_err(|e| BusError::new(topic.name, e))?;
     let notifier =
-        |events: event::PortFactory<S>| events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e));
-    Ok((publisher, notifier(events)?, notifier(stream_events(domain, node, topic)?)?, data))
+        |events: &event::PortFactory<S>| events.notifier_builder().create().map_err(|e| BusError::new(topic.name, e));
+    let (control, stream) = (notifier(&events)?, notifier(&stream_events(domain, node, topic)?)?);
+    Ok((publisher, control, stream, data, events))
 }
 
 fn inlet_ends<S: Service, H: Header>(
@@ -400,7 +439,7 @@ mod outlet;
 pub use inlet::Inlet;
 use inlet::{Board, InletEnds};
 pub use outlet::Outlet;
-use outlet::OutletEnds;
+use outlet::{Newest, OutletEnds};
 
 #[cfg(test)]
 mod tests {

@@ -128,7 +128,7 @@ fn flags_of_the_launcher_and_the_domain_tool() {
         (
             "bench-latency.sh",
             vec!["--wake-paths", "futex,poll"],
-            "bench-latency: --wake-paths futex,poll: \"poll\": use one of futex, fd-poll, timed-wait",
+            "bench-latency: --wake-paths futex,poll: \"poll\": use one of lane, futex, fd-poll, timed-wait",
         ),
     ] {
         refused(script, &args, want, "");
@@ -171,7 +171,10 @@ fn wake_paths_placements_and_cpus_are_checked() {
     }
     for (set, want) in [
         ("placement.preset=spread", "placement.preset: \"spread\": use one of none, one, split"),
-        ("placement.wake_path=eventfd", "placement.wake_path: \"eventfd\": use one of futex, fd-poll, timed-wait"),
+        (
+            "placement.wake_path=eventfd",
+            "placement.wake_path: \"eventfd\": use one of lane, futex, fd-poll, timed-wait",
+        ),
         ("placement.cpus=9999", "placement.cpus: 9999: CPU 9999 does not exist here"),
         ("placement.plant=1-0", "placement.plant: 1-0: range 1-0 runs backwards"),
         ("placement.slices=short", "placement.slices: \"short\": use one of chain, kernel"),

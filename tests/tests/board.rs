@@ -12,7 +12,7 @@ use bus::port::MEASUREMENT;
 use bus::{Bus, Domain, Inlet, WakePath};
 use stack_tests::stack::unique_domain;
 
-const ALL: [WakePath; 3] = [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait];
+const ALL: [WakePath; 4] = [WakePath::Lane, WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait];
 
 /// What one drain gives: the ticks, and the first value of each.
 fn drained(inlet: &Inlet<bus::message::StateHeader>) -> Vec<(u64, f64)> {
@@ -130,4 +130,42 @@ fn every_slot_size_carries_its_longest_message() {
             assert_eq!(got, [(5, want)], "slot of {n}");
         });
     }
+}
+
+/// The lane's sequence lock under a writer on the other core: every
+/// message read is whole (all its values its tick's), and none comes twice.
+#[test]
+fn a_lane_never_hands_out_a_message_half_written() {
+    const MESSAGES: u64 = 20_000;
+    const DOF: usize = 32;
+    in_domain("lane-torn", WakePath::Lane, |domain| {
+        let reader = Bus::join(domain, "lane-reader").expect("bus");
+        let latest = reader.latest(MEASUREMENT).expect("latest");
+        let writer_domain = domain.clone();
+        let writer = std::thread::spawn(move || {
+            let bus = Bus::join(&writer_domain, "lane-writer").expect("bus");
+            let outlet = bus.outlet(MEASUREMENT, 2 * DOF).expect("outlet");
+            for k in 1..=MESSAGES {
+                outlet.publish_owned(&state(k, DOF)).expect("publish");
+            }
+        });
+        let (mut read, mut last) = (0, 0);
+        while last < MESSAGES {
+            latest.wait(Duration::from_millis(50)).expect("wait");
+            latest
+                .drain(|s| {
+                    assert!(s.seq > last, "tick {} after {last}", s.seq);
+                    assert!(s.values[..DOF].iter().all(|&v| v == s.seq as f64), "tick {}: {:?}", s.seq, s.values);
+                    (read, last) = (read + 1, s.seq);
+                })
+                .expect("drain");
+            if writer.is_finished() && last < MESSAGES {
+                latest.drain(|s| last = s.seq).expect("drain");
+                break;
+            }
+        }
+        writer.join().expect("writer");
+        assert_eq!(last, MESSAGES, "the last message arrives");
+        assert!(read > 1, "read {read}");
+    });
 }

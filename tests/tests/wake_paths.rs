@@ -12,7 +12,7 @@ use bus::port::MEASUREMENT;
 use bus::{Bus, Domain, WakePath};
 use stack_tests::stack::{assert_nothing_left, bin_dir, exclusive, unique_domain};
 
-const ALL: [WakePath; 3] = [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait];
+const ALL: [WakePath; 4] = [WakePath::Lane, WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait];
 
 #[test]
 fn an_inlet_sleeps_out_its_timeout_and_wakes_on_a_notification() {

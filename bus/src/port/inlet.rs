@@ -12,9 +12,13 @@ use iceoryx2::service::Service;
 use super::{ReceivingPorts, Topic};
 use crate::board::Read;
 use crate::futex_event::FutexService;
+use crate::lane::Slept;
 use crate::message::{Header, Message};
 use crate::wake::WakePath;
 use crate::{BusError, os};
+
+/// How long an inlet sleeps on its lane before it looks at its listener.
+pub const LANE_SLICE: Duration = Duration::from_millis(20);
 
 /// Receives a topic; blocks on its notifications.
 pub struct Inlet<H: Header> {
@@ -30,6 +34,9 @@ pub struct Inlet<H: Header> {
     pub(super) consumed: Cell<bool>,
     /// A notification came since the last drain.
     pub(super) woken: Cell<bool>,
+    /// The lane read may be the wrong one (its writer ended, or a new
+    /// writer notified the listener): the drain looks for the live one.
+    pub(super) rewire: Cell<bool>,
 }
 
 pub(super) enum InletEnds<H: Header> {
@@ -38,7 +45,7 @@ pub(super) enum InletEnds<H: Header> {
 }
 
 /// Finds the board of a topic's live publisher unless it is the one the
-/// given node writes; its flag: `seen` of `crate::board::reader`.
+/// given node writes; its flag: `seen` of `crate::board::reader` and `crate::lane::reader`.
 pub(super) type FindBoard<H> = Box<dyn Fn(Option<UniqueNodeId>, bool) -> Option<Box<dyn Read<H>>>>;
 
 /// Where an inlet reads.
@@ -68,6 +75,10 @@ impl<H: Header> Inlet<H> {
     /// also ends the wait); returns whether one arrived. Does not receive.
     pub fn wait(&self, timeout: Duration) -> Result<bool, BusError> {
         use iceoryx2::port::listener::ListenerWaitError;
+        let timeout = match self.wait_on_lane(timeout)? {
+            Ok(woken) => return Ok(woken),
+            Err(left) => left,
+        };
         let woken = match (&self.ends, self.wake) {
             // The futex concept's timed wait is one FUTEX_WAIT, and it
             // consumes the wake-up (the drain need not).
@@ -97,6 +108,44 @@ impl<H: Header> Inlet<H> {
         Ok(woken)
     }
 
+    /// [`Self::wait`] on the lane the inlet reads, in slices of
+    /// [`LANE_SLICE`]: after each silent one, the listener is looked at (a
+    /// new writer notifies it until its readers are on its lane). `Err`
+    /// with the time left: there is no lane to sleep on (none found yet,
+    /// or its writer ended), the listener is slept on instead.
+    fn wait_on_lane(&self, timeout: Duration) -> Result<Result<bool, Duration>, BusError> {
+        let board = self.board.borrow();
+        let Board::Latest { read: Some(read), .. } = &*board else { return Ok(Err(timeout)) };
+        let InletEnds::Futex((_, listener)) = &self.ends else { return Ok(Err(timeout)) };
+        let mut left = timeout;
+        loop {
+            let slice = left.min(LANE_SLICE);
+            match read.sleep(slice) {
+                None => return Ok(Err(left)),
+                Some(Slept::News) => {
+                    self.woken.set(true);
+                    self.consumed.set(true);
+                    return Ok(Ok(true));
+                }
+                Some(Slept::Ended) => {
+                    self.rewire.set(true);
+                    return Ok(Err(left));
+                }
+                Some(Slept::Quiet) => {}
+            }
+            if listener.try_wait(|_| {}).map_err(|e| BusError::new(self.topic.name, e))? > 0 {
+                self.rewire.set(true);
+                self.woken.set(true);
+                self.consumed.set(true);
+                return Ok(Ok(true));
+            }
+            left = left.saturating_sub(slice);
+            if left.is_zero() || os::termination_requested() {
+                return Ok(Ok(false));
+            }
+        }
+    }
+
     /// Consumes pending notifications (unless the wait just did) and calls
     /// `f` on every waiting sample, oldest first (of a board, on the newest
     /// message if it is new); returns how many there were.
@@ -115,7 +164,8 @@ impl<H: Header> Inlet<H> {
             // No board yet, or woken without news on a board whose writer
             // is gone: a new publisher (a restarted process) made its own.
             let current = read.as_ref().map(|r| r.writer());
-            if (current.is_none() || woken && read.as_ref().is_some_and(|r| !r.has_news() && r.orphaned()))
+            let rewire = self.rewire.replace(false);
+            if (current.is_none() || rewire || woken && read.as_ref().is_some_and(|r| !r.has_news() && r.orphaned()))
                 && let Some(found) = find(current, false)
             {
                 *read = Some(found);

@@ -9,10 +9,10 @@ use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::Service;
 
 use super::{SendingPorts, Spare, Topic};
-use crate::BusError;
 use crate::board::Write;
 use crate::futex_event::FutexService;
 use crate::message::Header;
+use crate::{BusError, lane};
 
 /// Publishes on a topic, then notifies its listeners: of a control topic,
 /// the board first and the loop's inlets, then the stream and its
@@ -25,11 +25,23 @@ use crate::message::Header;
 /// message's stamp and its send.
 pub struct Outlet<H: Header> {
     pub(super) ends: OutletEnds<H>,
-    /// The control topic's board (none for a message longer than a slot).
-    pub(super) board: Option<Box<dyn Write<H>>>,
+    /// Where a control topic keeps its newest message.
+    pub(super) newest: Newest<H>,
     pub(super) topic: Topic<H>,
     /// The length of the messages the outlet was created for.
     pub(super) values: usize,
+}
+
+/// Where an outlet keeps the newest message for the loop's inlets.
+pub(super) enum Newest<H: Header> {
+    /// Nowhere: every message goes by the stream (a topic off the loop, or
+    /// a message longer than every board's slot).
+    Stream,
+    /// A board ([`crate::board`]); its readers sleep on the topic's
+    /// listeners.
+    Board(Box<dyn Write<H>>),
+    /// A lane ([`crate::lane`]); its readers sleep on it.
+    Lane(lane::Writer<H>),
 }
 
 pub(super) enum OutletEnds<H: Header> {
@@ -90,13 +102,12 @@ impl<H: Header> Outlet<H> {
     /// if the outlet keeps none, in a sample sent on the stream (nobody is
     /// woken yet).
     pub fn send(&self, header: &H, parts: &[&[f64]]) -> Result<(), BusError> {
-        match &self.board {
-            Some(board) => {
-                board.write(header, parts);
-                Ok(())
-            }
-            None => self.send_stream(header, parts),
+        match &self.newest {
+            Newest::Lane(lane) => lane.write(header, parts),
+            Newest::Board(board) => board.write(header, parts),
+            Newest::Stream => return self.send_stream(header, parts),
         }
+        Ok(())
     }
 
     fn send_stream(&self, header: &H, parts: &[&[f64]]) -> Result<(), BusError> {
@@ -111,6 +122,18 @@ impl<H: Header> Outlet<H> {
     /// The second step of [`Self::publish`]: wakes the loop's inlets
     /// ([`super::Bus::latest`]).
     pub fn notify(&self) -> Result<(), BusError> {
+        match &self.newest {
+            Newest::Lane(lane) => {
+                lane.wake();
+                Ok(())
+            }
+            _ => self.notify_listeners(),
+        }
+    }
+
+    /// Notifies the listeners of the control path (the loop's inlets not
+    /// on a lane).
+    fn notify_listeners(&self) -> Result<(), BusError> {
         match &self.ends {
             OutletEnds::Socket((_, control, ..), _) => control.notify().map(|_| ()),
             OutletEnds::Futex((_, control, ..), _) => control.notify().map(|_| ()),
@@ -127,20 +150,42 @@ impl<H: Header> Outlet<H> {
     /// A stream that only the loop's inlets subscribe to (as many
     /// subscribers as the board has readers: no recorder, no bridge) gets
     /// nothing: they read the board.
+    ///
+    /// A lane's readers are the control path's listeners (each loop inlet
+    /// keeps one); while there are more of them than readers on the lane,
+    /// some sleep on their listener (one made before this outlet, or the
+    /// reader of a writer this one replaced), and are notified there.
     pub fn follow(&self, header: &H, parts: &[&[f64]]) -> Result<(), BusError> {
-        if let Some(board) = &self.board {
+        let readers = match &self.newest {
+            Newest::Stream => None,
+            Newest::Board(board) => Some(board.readers()),
+            Newest::Lane(lane) => {
+                let listeners = match &self.ends {
+                    OutletEnds::Socket((.., events), _) => events.dynamic_config().number_of_listeners(),
+                    OutletEnds::Futex((.., events), _) => events.dynamic_config().number_of_listeners(),
+                };
+                let attached = lane.attached();
+                if listeners > attached {
+                    self.notify_listeners()?;
+                }
+                // An inlet leaves its lane before its subscriber and its
+                // listener; a killed one never leaves it.
+                Some(listeners.min(attached))
+            }
+        };
+        if let Some(readers) = readers {
             let subscribers = match &self.ends {
-                OutletEnds::Socket((.., data), _) => data.dynamic_config().number_of_subscribers(),
-                OutletEnds::Futex((.., data), _) => data.dynamic_config().number_of_subscribers(),
+                OutletEnds::Socket((.., data, _), _) => data.dynamic_config().number_of_subscribers(),
+                OutletEnds::Futex((.., data, _), _) => data.dynamic_config().number_of_subscribers(),
             };
-            if subscribers <= board.readers() {
+            if subscribers <= readers {
                 return Ok(());
             }
             self.send_stream(header, parts)?;
         }
         match &self.ends {
-            OutletEnds::Socket((_, _, stream, _), _) => stream.notify().map(|_| ()),
-            OutletEnds::Futex((_, _, stream, _), _) => stream.notify().map(|_| ()),
+            OutletEnds::Socket((_, _, stream, ..), _) => stream.notify().map(|_| ()),
+            OutletEnds::Futex((_, _, stream, ..), _) => stream.notify().map(|_| ()),
         }
         .map_err(|e| BusError::new(self.topic.name, e))?;
         let _ = self.ready();
