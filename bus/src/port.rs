@@ -207,7 +207,13 @@ impl Bus {
                 (OutletEnds::Futex(ports, None.into()), newest)
             }
         };
-        Ok(Outlet { ends, newest, topic, values })
+        let outlet = Outlet { ends, newest, topic, values };
+        if let Newest::Lane(_) = outlet.newest {
+            // The loop's inlets already asleep on their listeners come over
+            // to the new lane now, not on the first message's hop.
+            outlet.notify_listeners()?;
+        }
+        Ok(outlet)
     }
 
     /// The receiving end of `topic`'s stream: every sample, keeping up to

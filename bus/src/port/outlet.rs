@@ -133,7 +133,7 @@ impl<H: Header> Outlet<H> {
 
     /// Notifies the listeners of the control path (the loop's inlets not
     /// on a lane).
-    fn notify_listeners(&self) -> Result<(), BusError> {
+    pub(super) fn notify_listeners(&self) -> Result<(), BusError> {
         match &self.ends {
             OutletEnds::Socket((_, control, ..), _) => control.notify().map(|_| ()),
             OutletEnds::Futex((_, control, ..), _) => control.notify().map(|_| ()),
