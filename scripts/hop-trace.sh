@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One tick as the kernel saw it: the operating system's floor, the raw
-# iceoryx2 chain and the stack (wall mode, futex wake path), each run under
+# iceoryx2 chain and the stack (wall mode, the default lane wake path), each run under
 # `perf record` with the scheduler's and the futex's tracepoints, REPEATS
 # times in turn, at RATE. Prints, per chain, the median over the runs of the
 # p50 and p99 of each segment of a tick (the kernel waking the forward, the
@@ -66,7 +66,7 @@ traced() {
 # The raw chain's three processes, started as bench-latency.sh starts them.
 raw_chain() {
     local domain=$1 pids=() status=0
-    local bus=(--domain "$domain" --wake-path futex)
+    local bus=(--domain "$domain" --wake-path lane)
     "$PDP_BIN/raw-chain" "${bus[@]}" ${relay:+--cpu "$relay"} ${answer:+--slice-us "$answer"} answer 2>/dev/null & pids+=($!)
     "$PDP_BIN/raw-chain" "${bus[@]}" ${relay:+--cpu "$relay"} ${forward:+--slice-us "$forward"} forward 2>/dev/null & pids+=($!)
     "$PDP_BIN/raw-chain" "${bus[@]}" ${clock:+--cpu "$clock"} source --rate "$rate" --duration "$duration" || status=$?
@@ -85,7 +85,7 @@ for i in $(seq "$repeats"); do
         ${relay:+--relay-cpu "$relay"} ${forward:+--relay-slice-us "$forward,$answer"}
     traced "raw-$i" bash -c 'raw_chain "$0"' "ht$$-$i"
     traced "stack-$i" "$PDP_BIN/pdp-stack" run stacks/latency.toml --set run.mode=wall --set run.rate_hz="$rate" \
-        --set run.duration_s="$duration" --set placement.wake_path=futex --set placement.preset="$placement" \
+        --set run.duration_s="$duration" --set placement.wake_path=lane --set placement.preset="$placement" \
         --set placement.slices="$slices" --set run.domain="ht$$-stack-$i"
 done
 python3 scripts/lib/trace-table.py "$out" floor,raw,stack "$repeats" \
