@@ -19,7 +19,10 @@
 #       [--out DIR] [--publish docs/NAME.md]
 #
 # --wake-paths: the event concepts and waits to compare (src: bus::wake;
-# default lane, the stack's). --placement puts every run's processes on
+# default lane, the stack's, against futex, the one before it). --repeats:
+# default 5 (at 1 and 2 kHz a run's p50 comes out near 8 or near 14 us
+# with the host, whole runs at a time, for every chain alike: a median of
+# 5 is steadier than one of 3). --placement puts every run's processes on
 # CPUs (scripts/lib/placement.sh; default: the stack's defaults, one CPU);
 # --slices gives the processes of all three chains the time slices of a
 # stack's placement.slices by role (default chain: the relays ask for
@@ -33,7 +36,7 @@ usage() { sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
 invocation="scripts/bench-latency.sh $*"
-rates=1000,2000,5000,10000 duration=10 repeats=3 placement= slices=chain wakes=lane rt= out=out/bench-latency publish=
+rates=1000,2000,5000,10000 duration=10 repeats=5 placement= slices=chain wakes=lane,futex rt= out=out/bench-latency publish=
 while [ $# -gt 0 ]; do
     case "$1" in --rt|-h|--help) ;; *) [ $# -ge 2 ] || die "$1: needs a value (see --help)";; esac
     case "$1" in

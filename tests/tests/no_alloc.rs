@@ -116,9 +116,9 @@ fn the_per_tick_steps_do_not_allocate() {
 
 /// Publish, notify, wait and drain on a real iceoryx2 topic, in a domain of
 /// this test's own, on every wake path, with samples of the cart's size and
-/// of a 200-DOF chain, through the stream and through the board (the
+/// of a 200-DOF chain, through the stream and through the board or lane (the
 /// loop's inlet, [`Bus::latest`], made before the outlet, so it opens the
-/// board on its first drain). Waiting and draining allocate nothing; the
+/// board or lane on its first drain). Waiting and draining allocate nothing; the
 /// board's write neither.
 /// Publishing makes exactly one allocation per sample, inside iceoryx2
 /// 0.10: every loan wraps the chunk's shared state in a new `Arc`
@@ -130,7 +130,7 @@ fn the_per_tick_steps_do_not_allocate() {
 /// way is seen.
 #[test]
 fn the_bus_allocates_only_iceoryx2s_one_per_published_sample() {
-    for wake in [WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait] {
+    for wake in [WakePath::Lane, WakePath::Futex, WakePath::FdPoll, WakePath::TimedWait] {
         for (made_for, dof) in [(4, 2), (6, 2), (400, 200)] {
             let name = format!("t{}-noalloc-{}-{dof}", std::process::id(), wake.name());
             let domain = Domain::new(&name).expect("domain").with_wake_path(wake);
