@@ -58,10 +58,13 @@ def median_row(rows):
 results = {"setting": setting, "wake_paths": wakes, "repeats": repeats, "rates": {}, "lockstep_ticks_per_s": {}}
 print(f"\nloop-closure latency, medians over {repeats} runs ({setting}); misses in % of ticks; CPU in % of one core")
 print(f"{'rate':>6} {'':22} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7}  CPU per process")
+runs = {}
 for rate in rates:
     entry = {}
     for kind in KINDS:
-        entry[kind] = median_row([figures(kind, rate, i) for i in range(1, repeats + 1)])
+        runs[rate, kind] = [figures(kind, rate, i) for i in range(1, repeats + 1)]
+        entry[kind] = median_row(runs[rate, kind])
+        entry[kind]["runs"] = [{k: r[k] for k in ("p50_us", "p99_us")} for r in runs[rate, kind]]
         e = entry[kind]
         cpu = ", ".join(f"{p} {v:.1f}" for p, v in e["cpu_pct"].items())
         print(f"{rate:>6} {kind:22} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f} {e['miss_pct']:7.2f}  {cpu}")
@@ -72,6 +75,13 @@ for rate in rates:
             entry[f"{label} {w}"] = r = {k: entry[ka][k] / entry[kb][k] for k in KEYS}
             print(f"{rate:>6} {label + ' ' + w:22} {r['p50_us']:8.2f} {r['p99_us']:8.2f} {r['p999_us']:9.2f} {r['max_us']:8.2f}")
     results["rates"][rate] = entry
+# The runs themselves: a host that runs a whole run quicker or slower
+# (at 1 and 2 kHz, near 8 or near 14 us p50) shows here, not in a median.
+print("\np50 / p99 us of each run, in the order they ran (repeat 1 first)")
+for rate in rates:
+    for kind in KINDS:
+        each = "  ".join(f"{r['p50_us']:5.1f} / {r['p99_us']:5.1f}" for r in runs[rate, kind])
+        print(f"{rate:>6} {kind:22} {each}")
 for kind in KINDS:
     ok = [r for r in rates if results["rates"][r][kind]["miss_pct"] < 1.0]
     best = max(ok) if ok else None
