@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # What a relay runs in a tick: the relays of the operating system's floor
-# and of the raw iceoryx2 chain (futex wake path), each under valgrind's
+# and of the raw iceoryx2 chain (the default lane wake path), each under valgrind's
 # callgrind, counting only inside the relay loop, 10 s at 200 Hz. Prints,
 # per relay, the instructions a hop and the distinct code lines and pages
 # it runs on every hop (scripts/lib/footprint.py) as a markdown table (also
@@ -52,7 +52,7 @@ callgrind raw_chain::floor::relay "$out/floor.callgrind.log" \
     { tail -3 "$out/floor.callgrind.log" >&2; exit 1; }
 step "raw chain's relays under callgrind"
 domain="hf$$" pids=()
-bus=(--domain "$domain" --wake-path futex)
+bus=(--domain "$domain" --wake-path lane)
 for role in answer forward; do
     callgrind bus::relay::relay "$out/raw-$role.callgrind.log" "$PDP_BIN/raw-chain" "${bus[@]}" "$role" & pids+=($!)
 done
