@@ -111,17 +111,19 @@ fn the_latency_page_summary_quotes_the_latency_reports() {
 }
 
 /// The README's status line on the loop at the floor quotes the latency
-/// report it links (its ratios, `1.09 / 1.25`, in `docs/latency/NAME.md`).
+/// reports it links (its ratios, `1.09 / 1.25`, in `docs/latency/NAME.md`).
 #[test]
-fn the_readme_s_latency_status_quotes_the_report_it_links() {
+fn the_readme_s_latency_status_quotes_the_reports_it_links() {
     let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
     let status = section(&readme, "(issue 19", "[docs/latency.md]");
-    let link = status.split("](").nth(1).and_then(|l| l.split(')').next()).expect("a linked report");
-    let report = std::fs::read_to_string(root().join(link)).unwrap_or_else(|e| panic!("{link}: {e}"));
+    let links: Vec<&str> = status.split("](").skip(1).filter_map(|l| l.split(')').next()).collect();
+    assert!(!links.is_empty(), "no linked report in {status:?}");
+    let reports: String =
+        links.iter().map(|l| std::fs::read_to_string(root().join(l)).unwrap_or_else(|e| panic!("{l}: {e}"))).collect();
     let ratios: Vec<String> = measured(&status).into_iter().filter(|f| f.len() == 4).collect();
-    assert!(ratios.len() >= 2, "the status's ratios: {ratios:?}");
-    let missing: Vec<_> = ratios.iter().filter(|r| !report.contains(r.as_str())).collect();
-    assert!(missing.is_empty(), "README status figures not in {link}: {missing:?}");
+    assert!(ratios.len() >= 4, "the status's ratios: {ratios:?}");
+    let missing: Vec<_> = ratios.iter().filter(|r| !reports.contains(r.as_str())).collect();
+    assert!(missing.is_empty(), "README status figures not in {links:?}: {missing:?}");
 }
 
 /// The page of the stack across hosts (`docs/hosts.md`) and the README's
