@@ -1,5 +1,6 @@
 //! The control path's newest message: an iceoryx2 blackboard beside each
-//! control topic's stream.
+//! control topic's stream, on the `futex` and socket wake paths (the
+//! default, `lane`, keeps it in a [`super::lane`] instead).
 //!
 //! One hop of the loop (plant to noise-proc to controller-proc and back)
 //! needs only the newest message of its topic, and iceoryx2's

@@ -19,7 +19,7 @@
 //! came before the writer, or the reader of a restarted writer's
 //! predecessor). A writer that ends closes its lane and wakes its readers;
 //! one that was killed leaves its segment until a process of the domain
-//! joins or ends ([`remove_orphans`]) or the domain is cleaned up
+//! joins or ends (`remove_orphans`) or the domain is cleaned up
 //! ([`super::cleanup`]), which find it by the domain's prefix.
 #![allow(unsafe_code)]
 

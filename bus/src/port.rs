@@ -224,7 +224,8 @@ impl Bus {
     }
 
     /// The loop's receiving end of a control topic: it wakes when the
-    /// newest message is on the topic's board and drains that one only
+    /// newest message is on the topic's lane or board (of the domain's
+    /// wake path; a lane's reader sleeps on the lane) and drains that one only
     /// (a process a tick behind skips to the newest); it drains the stream
     /// instead if the outlet keeps no board (a message longer than any
     /// slot, [`board::CLASSES`]), keeping the newest sample there too. Its
