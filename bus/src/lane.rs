@@ -246,7 +246,7 @@ impl<H: Header> Drop for Writer<H> {
 /// How a reader's sleep on its lane ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Slept {
-    /// The word moved: a message (or the writer's end; the read tells).
+    /// A message not read yet is in the slot.
     News,
     /// The timeout passed, or a signal came.
     Quiet,
