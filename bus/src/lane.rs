@@ -295,15 +295,19 @@ pub(crate) fn reader<H: Header>(
 }
 
 impl<H: Header> Reader<H> {
-    /// Copies the slot out under the sequence lock; its message's number.
-    fn copy_out(&self) -> u64 {
+    /// Copies the slot out under the sequence lock; its message's number,
+    /// or `None` if no whole copy could be made in [`COPY_TRIES`] (a
+    /// writer killed in the middle of a write leaves the lock odd for
+    /// good). While the lock is held the reader yields: on one CPU the
+    /// writer can only finish if the reader lets it run.
+    fn copy_out(&self) -> Option<u64> {
         let control = self.mapping.control();
         let mut copy = self.copy.borrow_mut();
         let (header, values) = &mut *copy;
-        loop {
+        for _ in 0..COPY_TRIES {
             let version = control.version.load(Ordering::Acquire);
             if version % 2 == 1 {
-                std::hint::spin_loop();
+                std::thread::yield_now();
                 continue;
             }
             // SAFETY: the slot's places in the mapping (its layout was
@@ -318,18 +322,27 @@ impl<H: Header> Reader<H> {
             let count = control.count.load(Ordering::Relaxed);
             fence(Ordering::Acquire);
             if control.version.load(Ordering::Relaxed) == version {
-                return count;
+                return Some(count);
             }
         }
+        None
     }
 }
+
+/// How often a reader tries to copy a message out before it gives it up.
+const COPY_TRIES: usize = 1000;
 
 impl<H: Header> Read<H> for Reader<H> {
     fn read_new(&self, f: &mut dyn FnMut(&Message<'_, H>)) -> bool {
         if !self.has_news() {
             return false;
         }
-        let count = self.copy_out();
+        let Some(count) = self.copy_out() else {
+            // Never whole: the message is dropped, and counts as read (its
+            // writer is gone, or the next message replaces it).
+            self.last.set(self.mapping.control().count.load(Ordering::Acquire));
+            return false;
+        };
         self.last.set(count);
         let copy = self.copy.borrow();
         f(&Message { header: copy.0, values: &copy.1 });
@@ -396,5 +409,45 @@ pub(crate) fn remove_orphans(domain: &Domain) {
             // SAFETY: a NUL-terminated name of the domain's.
             unsafe { libc::shm_unlink(c_name.as_ptr()) };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Instant;
+
+    use iceoryx2::prelude::*;
+
+    use super::*;
+    use crate::message::{OwnedState, StateHeader};
+
+    /// A writer killed in the middle of a write leaves the lock odd: its
+    /// reader gives the message up and then sleeps, instead of spinning
+    /// on it for good.
+    #[test]
+    fn a_write_left_half_done_is_given_up_not_spun_on() {
+        let domain = Domain::new(&format!("t{}-lane-torn", std::process::id())).expect("domain");
+        {
+            let node = NodeBuilder::new().config(&domain.config()).create::<ipc::Service>().expect("node");
+            let lane = writer::<StateHeader>(&domain, "t/lane", node.id(), 4).expect("writer");
+            let read = reader::<StateHeader>(&domain, "t/lane", *node.id(), true).expect("reader");
+            let state = OwnedState::new(1, 0, &[1.0, 2.0], &[0.0, 0.0]);
+            lane.write(&state.header, &[&state.values]);
+            let mut got = Vec::new();
+            assert!(read.read_new(&mut |m| got.push(m.header.seq)), "a whole message");
+            assert_eq!(got, [1]);
+            // The next write, stopped half-way: the lock odd, the count moved.
+            let control = lane.mapping.control();
+            control.version.fetch_add(1, Ordering::Relaxed);
+            control.count.fetch_add(1, Ordering::Relaxed);
+            assert!(read.has_news());
+            assert!(!read.read_new(&mut |_| panic!("a half-written message was handed out")), "given up");
+            assert!(!read.has_news(), "and counted as read");
+            let start = Instant::now();
+            assert_eq!(read.sleep(Duration::from_millis(30)), Some(Slept::Quiet), "sleeps, not news");
+            assert!(start.elapsed() >= Duration::from_millis(29), "slept {:?}", start.elapsed());
+        }
+        let left = crate::cleanup::remove_leftovers(&domain).expect("cleanup");
+        assert!(left.is_empty(), "{left:?}");
     }
 }
