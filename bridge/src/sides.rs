@@ -115,7 +115,7 @@ fn plant_side(plan: &Plan, session: &zenoh::Session, tokens: &Tokens, ours: u64)
     if inlet_made.recv_timeout(plan.startup).is_err() {
         return Err(finish(out).err().unwrap_or_else(|| Failure::failed("the sensor inlet did not open")));
     }
-    let values = await_length(&bus, SENSOR, plan.startup).map_err(Failure::failed)?;
+    let values = await_length(&bus, SENSOR, nodes::NOISE, plan.startup).map_err(Failure::failed)?;
     let token = Ready { side: Side::Plant, values, fingerprint: ours }.key(&name);
     let _token = declare(session, token)?;
     let controller = await_ready(plan, tokens, ours)?;
@@ -164,7 +164,7 @@ fn controller_side(
     let out = std::thread::spawn(move || {
         let bus = joined(&domain)?;
         // controller-proc publishes commands once it listens to the sensor.
-        let inputs = await_length(&bus, COMMAND, startup).map_err(Failure::failed)?;
+        let inputs = await_length(&bus, COMMAND, nodes::CONTROLLER, startup).map_err(Failure::failed)?;
         let inlet = bus.inlet(COMMAND, RING).map_err(Failure::failed)?;
         let _ = ready.send(inputs);
         outbound(&inlet, &commands, |_| false, &mut |_| Ok(stop.load(Ordering::Relaxed)))

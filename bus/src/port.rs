@@ -20,7 +20,13 @@
 //! every subscriber maps them when it connects, so it can still read what
 //! a publisher sent just before it ended (a growing segment would be mapped
 //! at the first read, and lost if its publisher had gone by then: the
-//! recorder lost the plant's end-of-run event that way).
+//! recorder lost the plant's end-of-run event that way). A subscriber
+//! connects when it is made and at each receive: one made before a
+//! publisher, and first drained after that publisher ended, gets nothing
+//! of it. So an inlet connects before its listener exists, and a process
+//! that must have everything (the recorder) makes its inlets once every
+//! publisher is there; the plant waits for its stream listener
+//! ([`super::handshake::await_stack`]).
 
 use std::cell::{Cell, RefCell};
 use std::fmt::Debug;
@@ -32,6 +38,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::Service;
@@ -284,6 +291,15 @@ impl Bus {
         }
     }
 
+    /// How many stream listeners (inlets of [`Self::inlet`], each connected
+    /// to the publishers there were when it was made) `topic` has right now.
+    pub fn stream_listeners<H: Header>(&self, topic: Topic<H>) -> Result<usize, BusError> {
+        Ok(match &self.node {
+            AnyNode::Socket(node) => stream_events(&self.domain, node, topic)?.dynamic_config().number_of_listeners(),
+            AnyNode::Futex(node) => stream_events(&self.domain, node, topic)?.dynamic_config().number_of_listeners(),
+        })
+    }
+
     /// How many publishers and subscribers `topic` has right now.
     pub fn peers<H: Header>(&self, topic: Topic<H>) -> Result<(usize, usize), BusError> {
         fn count<S: Service, H: Header>(
@@ -436,6 +452,9 @@ fn inlet_ends<S: Service, H: Header>(
     let events = if latest { control } else { stream_events(domain, node, topic)? };
     let subscriber =
         data.subscriber_builder().buffer_size(buffer).create().map_err(|e| BusError::new(topic.name, e))?;
+    // Before the listener: a listener means its subscriber is connected
+    // to every publisher there was.
+    subscriber.update_connections().map_err(|e| BusError::new(topic.name, e))?;
     let listener = events.listener_builder().create().map_err(|e| BusError::new(topic.name, e))?;
     Ok((subscriber, listener))
 }

@@ -62,7 +62,7 @@ fn run(args: &Args) -> Result<(), Failure> {
     let bus = Bus::join(&domain, nodes::NOISE).map_err(Failure::failed)?;
     let input = bus.latest(MEASUREMENT).map_err(Failure::failed)?;
     // Sized as the plant's measurement (noise-proc reads no plant file).
-    let values = await_length(&bus, MEASUREMENT, silence.startup).map_err(Failure::failed)?;
+    let values = await_length(&bus, MEASUREMENT, nodes::PLANT, silence.startup).map_err(Failure::failed)?;
     let output = bus.outlet(SENSOR, values).map_err(Failure::failed)?;
     let relayed =
         relay((&bus, nodes::PLANT), &input, &output, silence, Injecting::new(noise)).map_err(Failure::failed)?;

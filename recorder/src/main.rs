@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use bus::args::BusArgs;
+use bus::handshake::await_length;
 use bus::message::{Command, Message, PlantEvent, StateSample};
 use bus::port::{COMMAND, EVENTS, MAX_BUFFER, MEASUREMENT, SENSOR};
 use clap::Parser;
@@ -113,7 +114,13 @@ fn run(args: &Args) -> Result<(), Failure> {
 
     os::catch_termination();
     let bus = Bus::join(&domain, nodes::RECORDER).map_err(Failure::failed)?;
+    // Every publisher first: an inlet keeps what a publisher sends only
+    // from its first connection to it on (`bus::port`), which a recorder
+    // asleep on a loaded CPU may reach only after a short run has ended.
     // The measurement last: the plant waits for it, and then the rest exists.
+    await_length(&bus, EVENTS, nodes::PLANT, silence.startup).map_err(Failure::failed)?;
+    await_length(&bus, COMMAND, nodes::CONTROLLER, silence.startup).map_err(Failure::failed)?;
+    await_length(&bus, SENSOR, nodes::NOISE, silence.startup).map_err(Failure::failed)?;
     let events = bus.inlet(EVENTS, MAX_BUFFER).map_err(Failure::failed)?;
     let commands = bus.inlet(COMMAND, MAX_BUFFER).map_err(Failure::failed)?;
     let sensors = bus.inlet(SENSOR, MAX_BUFFER).map_err(Failure::failed)?;

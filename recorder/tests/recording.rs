@@ -98,6 +98,45 @@ fn the_recorder_gets_the_end_of_run_event_after_the_plant_has_gone() {
     }
 }
 
+/// A recorder whose first drain comes after the whole run (a lockstep run
+/// of 200 ticks takes about 70 ms; the recorder is told to drain once a
+/// second) still has every sample: a subscriber keeps what a publisher sent
+/// only once it is connected to that publisher (its segment mapped), which
+/// the recorder is before the plant's first tick. Connected at its first
+/// drain instead, it lost every command and sensor sample of a run it fell
+/// asleep in (CI, 2026-12-18: "0 sensor samples, 0 commands").
+#[test]
+fn a_recorder_that_drains_after_the_run_ended_has_every_sample() {
+    let run = launch(
+        &dip(0.2),
+        "lockstep",
+        &["output.record=save:{dir}/run.rrd", "output.window_start_s=0.1", "output.record_drain_ms=1000"],
+    );
+    let done = run.finish(false);
+    let err = done.stderr();
+    assert!(done.output.status.success(), "{err}");
+    let want = "201 measurements (0 missing), 201 sensor samples (0 missing), 200 commands (0 missing), 1 events";
+    assert!(err.contains(want), "{err}");
+}
+
+/// A recorder started in a domain with no stack says whom it waited for.
+#[test]
+fn a_recorder_without_a_stack_names_the_process_it_waited_for() {
+    let domain = stack_tests::stack::unique_domain("lonely-recorder");
+    let out = Command::new(stack_tests::stack::bin_dir().join("recorder"))
+        .arg("--plant")
+        .arg(reference::root().join("plants/dip-cart.toml"))
+        .args(["--save", "/dev/null", "--startup-timeout", "0.2", "--domain", &domain])
+        .output()
+        .expect("recorder");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let want = format!("pdp/plant/events: no publisher after 0.2 s (is plant-proc running in domain {domain:?}?)");
+    assert!(stderr.contains(&want), "{stderr}");
+    let domain = bus::Domain::new(&domain).expect("domain");
+    assert_eq!(bus::cleanup::remove_leftovers(&domain).expect("cleanup"), Vec::<std::path::PathBuf>::new());
+}
+
 /// A lockstep run recorded through `output.record = "SINK:FILE"`, decoded.
 fn check_recording(sink: &str) {
     let s = dip(3.0);

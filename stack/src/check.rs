@@ -90,7 +90,7 @@ pub fn check(file: Loaded) -> Result<Stack, Failure> {
     Ok(Stack { file, domain, coordinates: plant.coordinates(), inputs: plant.inputs(), taps: law.taps(), processes })
 }
 
-/// The wake path named in `placement.wake_path` (default futex).
+/// The wake path named in `placement.wake_path` (default lane).
 fn wake_path(s: &StackFile) -> Result<bus::WakePath, String> {
     match &s.placement.wake_path {
         None => Ok(bus::WakePath::default()),
@@ -161,6 +161,11 @@ fn check_run(s: &StackFile) -> Result<(), Refusal> {
     }
     if let Some(record) = &s.output.record {
         recorder_sink(record).map_err(|why| ("output.record", why))?;
+    }
+    if let Some(ms) = s.output.record_drain_ms
+        && !(1..=1000).contains(&ms)
+    {
+        return Err(("output.record_drain_ms", format!("{ms}: must be 1 to 1000 ms")));
     }
     for name in &s.supervision.restart {
         one_of("supervision.restart", &Some(name.clone()), &["controller", "noise"])?;
@@ -244,6 +249,7 @@ fn plan(s: &StackFile, domain: &Domain, placement: &Placement) -> Vec<Process> {
         recorder
             .extend([format!("--plant={}", show(&s.plant.file)), format!("--controller={}", show(&s.controller.file))]);
         recorder.extend([format!("--rate={rate}"), format!("--recording-id={}", domain.name())]);
+        recorder.extend(s.output.record_drain_ms.map(|ms| format!("--drain-every={ms}")));
         let from = s.plant.initial.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ");
         let info = [
             format!("mode {}, {} Hz, {} s from q = ({from})", s.run.mode.name(), s.run.rate_hz, s.run.duration_s),

@@ -186,6 +186,8 @@ pub struct OutputSection {
     /// The recorder: `none`, `save:FILE.rrd`, `stream:FILE.rrd`, `connect`,
     /// `connect:URL` or `spawn`.
     pub record: Option<String>,
+    /// Milliseconds between two drains of the bus by the recorder.
+    pub record_drain_ms: Option<u64>,
 }
 
 /// `[supervision]`.
