@@ -5,10 +5,10 @@
 //! its publisher, the measurement's last, and an inlet's stream listener
 //! comes after its subscriber connected: so a stream listener on the
 //! measurement means the recorder keeps all that is sent from then on, even
-//! if it drains only after the run has ended. The schema (the header types, `f64` values) is
-//! iceoryx2's check when a port opens; the size is checked here: the
-//! controller's command outlet is made for its law's m inputs, which must
-//! be the plant's.
+//! if it drains only after the run has ended. The schema (the header
+//! types, `f64` values) is iceoryx2's check when a port opens; the size is
+//! checked here: the controller's command outlet is made for its law's m
+//! inputs, which must be the plant's.
 
 use std::time::{Duration, Instant};
 
