@@ -9,7 +9,7 @@
 # report into docs/.
 #
 #   scripts/hop-phases.sh [--rate HZ] [--duration S] [--repeats N]
-#       [--wake-paths futex,fd-poll,timed-wait] [--placement none|one|split]
+#       [--wake-paths lane,futex,fd-poll,timed-wait] [--placement none|one|split]
 #       [--slices chain|kernel] [--out DIR] [--publish docs/NAME.md]
 #
 # --placement and --slices place every chain's processes as a stack's
@@ -22,7 +22,7 @@ usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "hop-phases: $*" >&2; exit 2; }
 
 invocation="scripts/hop-phases.sh $*"
-rate=1000 duration=10 repeats=3 wakes=futex,fd-poll,timed-wait placement=$DEFAULT_WALL_PLACEMENT slices=chain out=out/hop-phases publish=
+rate=1000 duration=10 repeats=3 wakes=lane,futex,fd-poll,timed-wait placement=$DEFAULT_WALL_PLACEMENT slices=chain out=out/hop-phases publish=
 while [ $# -gt 0 ]; do
     case "$1" in -h|--help) usage; exit 0;; esac
     [ $# -ge 2 ] || die "$1: needs a value (see --help)"
