@@ -3,9 +3,11 @@
 //! so a publisher on a process's output topic means that process is
 //! listening on its input. A recorder makes its inlets once every topic has
 //! its publisher, the measurement's last, and an inlet's stream listener
-//! comes after its subscriber connected: so a stream listener on the
-//! measurement means the recorder keeps all that is sent from then on, even
-//! if it drains only after the run has ended. The schema (the header
+//! comes after its subscriber connected. In a stack the recorder's is the
+//! only stream inlet on the measurement, so a stream listener there means
+//! the recorder keeps all that is sent from then on, even if it drains only
+//! after the run has ended (another stream inlet, a test's, would count as
+//! well). The schema (the header
 //! types, `f64` values) is iceoryx2's check when a port opens; the size is
 //! checked here: the controller's command outlet is made for its law's m
 //! inputs, which must be the plant's.

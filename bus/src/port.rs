@@ -452,8 +452,10 @@ fn inlet_ends<S: Service, H: Header>(
     let events = if latest { control } else { stream_events(domain, node, topic)? };
     let subscriber =
         data.subscriber_builder().buffer_size(buffer).create().map_err(|e| BusError::new(topic.name, e))?;
-    // Before the listener: a listener means its subscriber is connected
-    // to every publisher there was.
+    // Before the listener: iceoryx2 connects a new subscriber to the
+    // publishers it finds, and this catches one that came meanwhile, so a
+    // listener means its subscriber was connected to every publisher there
+    // was (a connection that fails is iceoryx2's warning, not an error).
     subscriber.update_connections().map_err(|e| BusError::new(topic.name, e))?;
     let listener = events.listener_builder().create().map_err(|e| BusError::new(topic.name, e))?;
     Ok((subscriber, listener))

@@ -118,9 +118,13 @@ fn run(args: &Args) -> Result<(), Failure> {
     // from its first connection to it on (`bus::port`), which a recorder
     // asleep on a loaded CPU may reach only after a short run has ended.
     // The measurement last: the plant waits for it, and then the rest exists.
-    await_length(&bus, EVENTS, nodes::PLANT, silence.startup).map_err(Failure::failed)?;
-    await_length(&bus, COMMAND, nodes::CONTROLLER, silence.startup).map_err(Failure::failed)?;
-    await_length(&bus, SENSOR, nodes::NOISE, silence.startup).map_err(Failure::failed)?;
+    // (A stack across hosts has the bridge publish the commands here.)
+    let waiting = Instant::now();
+    let left = || silence.startup.saturating_sub(waiting.elapsed());
+    let commander = format!("{} or {}", nodes::CONTROLLER, nodes::BRIDGE);
+    await_length(&bus, EVENTS, nodes::PLANT, left()).map_err(Failure::failed)?;
+    await_length(&bus, COMMAND, &commander, left()).map_err(Failure::failed)?;
+    await_length(&bus, SENSOR, nodes::NOISE, left()).map_err(Failure::failed)?;
     let events = bus.inlet(EVENTS, MAX_BUFFER).map_err(Failure::failed)?;
     let commands = bus.inlet(COMMAND, MAX_BUFFER).map_err(Failure::failed)?;
     let sensors = bus.inlet(SENSOR, MAX_BUFFER).map_err(Failure::failed)?;

@@ -162,10 +162,13 @@ fn check_run(s: &StackFile) -> Result<(), Refusal> {
     if let Some(record) = &s.output.record {
         recorder_sink(record).map_err(|why| ("output.record", why))?;
     }
-    if let Some(ms) = s.output.record_drain_ms
-        && !(1..=1000).contains(&ms)
-    {
-        return Err(("output.record_drain_ms", format!("{ms}: must be 1 to 1000 ms")));
+    if let Some(ms) = s.output.record_drain_ms {
+        if !(1..=1000).contains(&ms) {
+            return Err(("output.record_drain_ms", format!("{ms}: must be 1 to 1000 ms")));
+        }
+        if s.output.record.as_deref().is_none_or(|r| r == "none") {
+            return Err(("output.record_drain_ms", format!("{ms}: there is no recorder (set output.record)")));
+        }
     }
     for name in &s.supervision.restart {
         one_of("supervision.restart", &Some(name.clone()), &["controller", "noise"])?;

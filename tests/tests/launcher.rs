@@ -94,6 +94,7 @@ fn bad_stack_files_are_refused_with_the_line_and_column() {
         ("run.rate_hz=0", "run.rate_hz: 0: must divide 1e9"),
         ("placement.cpus=9999", "placement.cpus: 9999: CPU 9999 does not exist here"),
         ("output.record_drain_ms=0", "output.record_drain_ms: 0: must be 1 to 1000 ms"),
+        ("output.record_drain_ms=20", "output.record_drain_ms: 20: there is no recorder (set output.record)"),
     ] {
         let (code, _, err) = pdp(&["check", &f, "--set", set]);
         assert_eq!(code, Some(2), "{set}: {err}");
