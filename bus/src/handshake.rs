@@ -7,10 +7,9 @@
 //! only stream inlet on the measurement, so a stream listener there means
 //! the recorder keeps all that is sent from then on, even if it drains only
 //! after the run has ended (another stream inlet, a test's, would count as
-//! well). The schema (the header
-//! types, `f64` values) is iceoryx2's check when a port opens; the size is
-//! checked here: the controller's command outlet is made for its law's m
-//! inputs, which must be the plant's.
+//! well). The schema (the header types, `f64` values) is iceoryx2's check
+//! when a port opens; the size is checked here: the controller's command
+//! outlet is made for its law's m inputs, which must be the plant's.
 
 use std::time::{Duration, Instant};
 
