@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# What a relay runs in a tick: the relays of the operating system's floor
-# and of the raw iceoryx2 chain (the default lane wake path), each under valgrind's
+# What a relay runs in a tick: the relays of the operating system's floor,
+# of the raw iceoryx2 chain (the default lane wake path) and of the stack
+# (noise-proc, controller-proc on stacks/latency.toml's loop), each under valgrind's
 # callgrind, counting only inside the relay loop, 10 s at 200 Hz. Prints,
 # per relay, the instructions a hop and the distinct code lines and pages
 # it runs on every hop (scripts/lib/footprint.py) as a markdown table (also
@@ -58,6 +59,22 @@ for role in answer forward; do
 done
 "$PDP_BIN/raw-chain" "${bus[@]}" source --rate "$rate" --duration "$duration" 2> "$out/raw-source.log" ||
     { cat "$out/raw-source.log" >&2; kill "${pids[@]}" 2>/dev/null; exit 1; }
+for _ in $(seq 300); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
+kill "${pids[@]}" 2>/dev/null || true
+wait "${pids[@]}" 2>/dev/null || true
+"$PDP_BIN/pdp-domain" clean --domain "$domain" >/dev/null 2>&1 || true
+
+# The stack's relays, as stacks/latency.toml runs them (the paper's PDP on
+# the cart, sensor noise), at the same rate: the noise held for one tick,
+# as at 1 kHz, so noise-proc draws it ahead, off the hop.
+step "the stack's relays under callgrind"
+domain="hf$$-stack" pids=()
+callgrind bus::relay::relay "$out/stack-controller.callgrind.log" "$PDP_BIN/controller-proc" --domain "$domain" \
+    --controller controllers/dip-cart-pdp-paper.toml --plant plants/dip-cart.toml --rate "$rate" & pids+=($!)
+callgrind bus::relay::relay "$out/stack-noise.callgrind.log" "$PDP_BIN/noise-proc" --domain "$domain" \
+    --position-noise-power 1e-9 --velocity-noise-power 1e-9 --sample-time "$(awk -v r="$rate" 'BEGIN { print 1 / r }')" & pids+=($!)
+"$PDP_BIN/plant-proc" --domain "$domain" --plant plants/dip-cart.toml --mode wall --initial 0,0 --rate "$rate" --duration "$duration" \
+    2> "$out/stack-plant.log" || { cat "$out/stack-plant.log" >&2; kill "${pids[@]}" 2>/dev/null; exit 1; }
 for _ in $(seq 300); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.1; done
 kill "${pids[@]}" 2>/dev/null || true
 wait "${pids[@]}" 2>/dev/null || true

@@ -32,7 +32,7 @@ def owner(obj, source, function):
     registry, Rust's library, or else the project's), or, for Rust's
     library inlined into a function and code without a file, by the
     function's crate."""
-    if obj and not obj.endswith("raw-chain"):
+    if obj and not obj.endswith(("raw-chain", "noise-proc", "controller-proc")):
         return "libc"
     crate = re.search(r"/registry/src/[^/]+/([a-z0-9_-]+)-\d+\.\d+\.\d+", source or "")
     if crate:
@@ -42,7 +42,7 @@ def owner(obj, source, function):
     name = (function or "").lstrip("<")
     if name.startswith("iceoryx2"):
         return "iceoryx2"
-    if name.startswith(("bus::", "raw_chain::")):
+    if name.startswith(("bus::", "raw_chain::", "noise_proc::", "controller_proc::", "wire::")):
         return "project"
     return "std"
 
@@ -109,14 +109,15 @@ for role, pid in zip(["forward", "answer"], floor):
     instructions, lines, pages, owners = footprint(f"{out}/callgrind.{pid}", ticks)
     print(f"| floor | {role} | {instructions:.0f} | {lines} | {pages} |")
     by_owner.append(("floor", role, owners))
-for role in ["forward", "answer"]:
-    log = f"{out}/raw-{role}.callgrind.log"
+for chain, role, name in [("raw", "forward", "raw-forward"), ("raw", "answer", "raw-answer"),
+                          ("stack", "noise-proc", "stack-noise"), ("stack", "controller-proc", "stack-controller")]:
+    log = f"{out}/{name}.callgrind.log"
     served = re.search(r": end of run: (\d+) samples in", open(log).read())
     if not served:
         sys.exit(f"footprint: {log}: no closing line (did the relay end cleanly?)")
     instructions, lines, pages, owners = footprint(f"{out}/callgrind.{pid_of(log)}", int(served.group(1)))
-    print(f"| raw | {role} | {instructions:.0f} | {lines} | {pages} |")
-    by_owner.append(("raw", role, owners))
+    print(f"| {chain} | {role} | {instructions:.0f} | {lines} | {pages} |")
+    by_owner.append((chain, role, owners))
 
 print("\nthe same instructions a hop by whose code they are\n")
 print("| chain | relay | " + " | ".join(OWNERS) + " |")
