@@ -6,12 +6,13 @@ relay loop only).
     footprint.py DIR TICKS
 
 Per relay: the instructions it ran per hop it served (the raw chain's
-relays say how many in their closing line; the floor's serve every one of
+and the stack's relays say how many in their closing line; the floor's serve every one of
 TICKS), and the code it ran on every hop: the distinct 64-byte lines and
 4 KiB pages holding the instructions that ran at least once a hop (each
 executable object apart), the lines a cold instruction cache fetches and
 the pages a cold TLB walks for. Then the same instructions by whose code
-they are: iceoryx2's crates, the project's (bus, raw-chain), Rust's
+they are: iceoryx2's crates, the project's (bus, wire, raw-chain,
+noise-proc, controller-proc), Rust's
 standard library (its generics inlined into a function count as that
 function's crate's when they are iceoryx2's or the project's), other
 crates and libc with the loader and the vDSO.
