@@ -159,14 +159,13 @@ fn check_run(s: &StackFile) -> Result<(), Refusal> {
     {
         return Err(("output.window_start_s", format!("{w}: must be in [0, {end}) s, the run's ticks")));
     }
-    if let Some(record) = &s.output.record {
-        recorder_sink(record).map_err(|why| ("output.record", why))?;
-    }
+    let sink = s.output.record.as_deref().map(recorder_sink).transpose().map_err(|why| ("output.record", why))?;
     if let Some(ms) = s.output.record_drain_ms {
         if !(1..=1000).contains(&ms) {
             return Err(("output.record_drain_ms", format!("{ms}: must be 1 to 1000 ms")));
         }
-        if s.output.record.as_deref().is_none_or(|r| r == "none") {
+        // No sink flags, no recorder (as `processes` decides).
+        if sink.is_none_or(|flags| flags.is_empty()) {
             return Err(("output.record_drain_ms", format!("{ms}: there is no recorder (set output.record)")));
         }
     }
