@@ -150,6 +150,27 @@ impl<H: Header> Inlet<H> {
     /// `f` on every waiting sample, oldest first (of a board, on the newest
     /// message if it is new); returns how many there were.
     pub fn drain(&self, mut f: impl FnMut(&Message<'_, H>)) -> Result<usize, BusError> {
+        // The loop's hop: the wait woke on the board's lane with news, the
+        // lane is the live one; all the drain does is read it. The rest
+        // (pending notifications, a new writer, the stream) stays out of
+        // line, so the code a tick runs, cold, is short.
+        if self.consumed.get() && !self.rewire.get() {
+            let board = self.board.borrow();
+            if let Board::Latest { read: Some(read), .. } = &*board
+                && read.has_news()
+            {
+                self.consumed.set(false);
+                self.woken.set(false);
+                return Ok(usize::from(read.read_new(&mut f)));
+            }
+        }
+        self.drain_any(f)
+    }
+
+    /// [`Self::drain`] on every other path.
+    #[cold]
+    #[inline(never)]
+    fn drain_any(&self, mut f: impl FnMut(&Message<'_, H>)) -> Result<usize, BusError> {
         let consume = !self.consumed.replace(false);
         let name = self.topic.name;
         let notified = match &self.ends {

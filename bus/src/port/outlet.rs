@@ -155,6 +155,10 @@ impl<H: Header> Outlet<H> {
     /// keeps one); while there are more of them than readers on the lane,
     /// some sleep on their listener (one made before this outlet, or the
     /// reader of a writer this one replaced), and are notified there.
+    ///
+    /// Out of line: it runs once the next process is woken, and its code
+    /// kept apart leaves the hop's own short.
+    #[inline(never)]
     pub fn follow(&self, header: &H, parts: &[&[f64]]) -> Result<(), BusError> {
         let readers = match &self.newest {
             Newest::Stream => None,
