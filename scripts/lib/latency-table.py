@@ -14,6 +14,7 @@ out, rates, repeats = sys.argv[1], [int(r) for r in sys.argv[2].split(",")], int
 wakes, setting = sys.argv[4].split(","), sys.argv[5]
 KINDS = ["floor"] + [f"{k}-{w}" for w in wakes for k in ("raw", "stack")]
 KEYS = ["p50_us", "p99_us", "p999_us", "max_us"]
+LATE = ["late_p50_us", "late_p99_us"]
 CPU = re.compile(r"^(\S+): end of run: .* cpu ([0-9.]+) s over ([0-9.]+) s")
 
 
@@ -43,21 +44,25 @@ def figures(kind, rate, i):
         cpu = relay_cpu(f"{name}.log")
         cpu["plant-proc"] = 100 * t["usage"]["cpu_s"] / t["wall_s"]
     row = {k: lat[k] for k in KEYS}
+    # The clock's wake-up past its deadline: a tick whose wake-up and loop
+    # together pass the next deadline is a miss, whatever the chain.
+    row["late_p50_us"], row["late_p99_us"] = t["wake_lateness"]["p50_us"], t["wake_lateness"]["p99_us"]
     row["miss_pct"] = 100 * misses / max(ticks, 1)
     row["cpu_pct"] = cpu
     return row
 
 
 def median_row(rows):
-    m = {k: statistics.median(r[k] for r in rows) for k in KEYS + ["miss_pct"]}
+    m = {k: statistics.median(r[k] for r in rows) for k in KEYS + LATE + ["miss_pct"]}
     programs = sorted({p for r in rows for p in r["cpu_pct"]})
     m["cpu_pct"] = {p: statistics.median(r["cpu_pct"].get(p, 0.0) for r in rows) for p in programs}
     return m
 
 
 results = {"setting": setting, "wake_paths": wakes, "repeats": repeats, "rates": {}, "lockstep_ticks_per_s": {}}
-print(f"\nloop-closure latency, medians over {repeats} runs ({setting}); misses in % of ticks; CPU in % of one core")
-print(f"{'rate':>6} {'':22} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7}  CPU per process")
+print(f"\nloop-closure latency, medians over {repeats} runs ({setting}); misses in % of ticks; clock late: the clock's")
+print("wake-up past its deadline, p50 / p99 us (a tick is missed when that and the loop pass the next deadline); CPU in % of one core")
+print(f"{'rate':>6} {'':22} {'p50 us':>8} {'p99 us':>8} {'p99.9 us':>9} {'max us':>8} {'miss %':>7} {'clock late':>13}  CPU per process")
 runs = {}
 for rate in rates:
     entry = {}
@@ -67,7 +72,11 @@ for rate in rates:
         entry[kind]["runs"] = [{k: r[k] for k in ("p50_us", "p99_us")} for r in runs[rate, kind]]
         e = entry[kind]
         cpu = ", ".join(f"{p} {v:.1f}" for p, v in e["cpu_pct"].items())
-        print(f"{rate:>6} {kind:22} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f} {e['miss_pct']:7.2f}  {cpu}")
+        late = f"{e['late_p50_us']:.1f} / {e['late_p99_us']:.1f}"
+        print(
+            f"{rate:>6} {kind:22} {e['p50_us']:8.1f} {e['p99_us']:8.1f} {e['p999_us']:9.1f} {e['max_us']:8.0f}"
+            f" {e['miss_pct']:7.2f} {late:>13}  {cpu}"
+        )
     for w in wakes:
         pairs = {"stack/floor": ("stack", "floor"), "raw/floor": ("raw", "floor"), "stack/raw": ("stack", "raw")}
         for label, (a, b) in pairs.items():
