@@ -8,9 +8,10 @@
 # sensor noise 1e-9), REPEATS times each. Prints p50, p99, p99.9 and max
 # loop-closure latency, deadline misses, the clock's wake-up lateness (its
 # timer's, the same for every chain: with the loop, what a miss is made
-# of) and CPU per process (medians over the repeats), the ratios stack / floor, raw / floor and stack / raw per
-# wake path, then lockstep throughput (ticks per second) of the floor and,
-# per wake path, the raw chain and the stack without and with the recorder.
+# of) and CPU per process (medians over the repeats), the ratios stack /
+# floor, raw / floor and stack / raw per wake path, then lockstep
+# throughput (ticks per second) of the floor and, per wake path, the raw
+# chain and the stack without and with the recorder.
 # Results also in DIR/results.json and DIR/report.md; --publish stamps the
 # report into docs/.
 #
@@ -33,7 +34,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
 source scripts/lib/placement.sh
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "bench-latency: $*" >&2; exit 2; }
 
 invocation="scripts/bench-latency.sh $*"
