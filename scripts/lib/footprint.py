@@ -1,18 +1,18 @@
 #!/usr/bin/env python3
 """The table of scripts/hop-footprint.sh: what each relay runs in a tick,
-from the callgrind files of DIR (`--dump-instr=yes`, collected inside the
-relay loop only).
+from the callgrind files of DIR (`--dump-instr=yes`, counting only in a
+window of the running loop, or inside the floor's relay loop).
 
-    footprint.py DIR TICKS
+    footprint.py DIR
 
-Per relay: the instructions it ran per hop it served (the raw chain's
-and the stack's relays say how many in their closing line; the floor's serve every one of
-TICKS), and the code it ran on every hop: the distinct 64-byte lines and
+Per relay: the hops it served in the window (the number of times most of
+its code ran: nearly all of it runs once a hop), the instructions it ran
+per hop, and the code it ran on every hop: the distinct 64-byte lines and
 4 KiB pages holding the instructions that ran at least once a hop (each
-executable object apart), the lines a cold instruction cache fetches and
-the pages a cold TLB walks for. Then the same instructions by whose code
-they are: iceoryx2's crates, the project's (bus, wire, raw-chain,
-noise-proc, controller-proc), Rust's
+executable object apart; the window may cut one hop short), the lines a
+cold instruction cache fetches and the pages a cold TLB walks for. Then
+the same instructions by whose code they are: iceoryx2's crates, the
+project's (bus, wire, raw-chain, noise-proc, controller-proc), Rust's
 standard library (its generics inlined into a function count as that
 function's crate's when they are iceoryx2's or the project's), other
 crates and libc with the loader and the vDSO.
@@ -20,8 +20,9 @@ crates and libc with the loader and the vDSO.
 import glob
 import re
 import sys
+from collections import Counter
 
-out, ticks = sys.argv[1], int(sys.argv[2])
+out = sys.argv[1]
 COST = re.compile(r"^(0x[0-9a-f]+) \d+ (\d+)$")
 
 
@@ -77,12 +78,18 @@ def counts(path):
     return found, owners
 
 
-def footprint(path, hops):
+def footprint(path):
     found, owners = counts(path)
-    every = [key for key, n in found.items() if n >= hops]
+    # The hops: the execution count shared by the most instructions (a few
+    # that run many times a hop, or once in the window, aside).
+    hops = Counter(n for n in found.values() if n >= 50).most_common(1)
+    if not hops:
+        sys.exit(f"footprint: {path}: nothing counted in the window (did the loop run?)")
+    hops = hops[0][0]
+    every = [key for key, n in found.items() if n >= hops - 1]
     lines = {(obj, addr >> 6) for obj, addr in every}
     pages = {(obj, addr >> 12) for obj, addr in every}
-    return sum(found.values()) / hops, len(lines), len(pages), {k: v / hops for k, v in owners.items()}
+    return hops, sum(found.values()) / hops, len(lines), len(pages), {k: v / hops for k, v in owners.items()}
 
 
 def header(path):
@@ -96,28 +103,28 @@ def pid_of(log):
     return int(m.group(1))
 
 
-print("\nwhat a relay runs in a tick (its relay loop under callgrind, 200 Hz, 10 s)\n")
-print("| chain | relay | instructions a hop | code lines | code pages |")
-print("|---|---|---|---|---|")
-by_owner = []
-# The floor's relays are its forked children, forward first; the source's
-# own file collected nothing (it never enters the relay loop).
+print("\nwhat a relay runs in a tick (under callgrind at 200 Hz: 10 s of the running loop; the floor, its relay loop)\n")
+print("| chain | relay | hops counted | instructions a hop | code lines | code pages |")
+print("|---|---|---|---|---|---|")
+rows = []
+# The floor's relays are its forked children, forward first (the lower
+# PID); the source is the process its log names.
 files = {int(path.rsplit(".", 1)[1]): header(path) for path in glob.glob(f"{out}/callgrind.*")}
-floor = sorted(pid for pid, (cmd, total) in files.items() if " floor " in f"{cmd} " and total > 0)
+source = pid_of(f"{out}/floor.callgrind.log")
+floor = sorted(pid for pid, (cmd, total) in files.items() if " floor " in f"{cmd} " and pid != source)
 if len(floor) != 2:
     sys.exit(f"footprint: {out}: found {len(floor)} relays of the floor, not 2")
-for role, pid in zip(["forward", "answer"], floor):
-    instructions, lines, pages, owners = footprint(f"{out}/callgrind.{pid}", ticks)
-    print(f"| floor | {role} | {instructions:.0f} | {lines} | {pages} |")
-    by_owner.append(("floor", role, owners))
+relays = [("floor", role, pid) for role, pid in zip(["forward", "answer"], floor)]
 for chain, role, name in [("raw", "forward", "raw-forward"), ("raw", "answer", "raw-answer"),
                           ("stack", "noise-proc", "stack-noise"), ("stack", "controller-proc", "stack-controller")]:
     log = f"{out}/{name}.callgrind.log"
-    served = re.search(r": end of run: (\d+) samples in", open(log).read())
-    if not served:
+    if not re.search(r": end of run: \d+ samples in", open(log).read()):
         sys.exit(f"footprint: {log}: no closing line (did the relay end cleanly?)")
-    instructions, lines, pages, owners = footprint(f"{out}/callgrind.{pid_of(log)}", int(served.group(1)))
-    print(f"| {chain} | {role} | {instructions:.0f} | {lines} | {pages} |")
+    relays.append((chain, role, pid_of(log)))
+by_owner = []
+for chain, role, pid in relays:
+    hops, instructions, lines, pages, owners = footprint(f"{out}/callgrind.{pid}")
+    print(f"| {chain} | {role} | {hops} | {instructions:.0f} | {lines} | {pages} |")
     by_owner.append((chain, role, owners))
 
 print("\nthe same instructions a hop by whose code they are\n")
