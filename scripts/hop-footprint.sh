@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # What a relay runs in a tick: the relays of the operating system's floor,
 # of the raw iceoryx2 chain (the default lane wake path) and of the stack
-# (noise-proc, controller-proc on stacks/latency.toml's loop), each under valgrind's
-# callgrind, counting only inside the relay loop, 10 s at 200 Hz. Prints,
-# per relay, the instructions a hop and the distinct code lines and pages
-# it runs on every hop (scripts/lib/footprint.py) as a markdown table (also
-# DIR/report.md); --publish stamps it into docs/. On caches gone cold
-# between two ticks, each line is a fetch and each page a walk
-# (docs/latency.md, "Where the time goes"). The counts hardly move with
-# the machine's load (a line or a page from run to run).
+# (noise-proc, controller-proc on stacks/latency.toml's loop), each under
+# valgrind's callgrind at 200 Hz, counting 10 s of the running loop (from
+# 4 s after the clock starts: no start-up, no end; the floor's forked
+# relays, which callgrind_control cannot reach, inside their relay loop).
+# Prints, per relay, the hops counted, the instructions a hop and the
+# distinct code lines and pages it runs on every hop
+# (scripts/lib/footprint.py) as a markdown table (also DIR/report.md);
+# --publish stamps it into docs/. On caches gone cold between two ticks,
+# each line is a fetch and each page a walk (docs/latency.md, "Where the
+# time goes"). The counts hardly move with the machine's load (a line or a
+# page from run to run; now and then more where a relay allocates, after
+# its output is out).
 #
 #   scripts/hop-footprint.sh [--out DIR] [--publish docs/NAME.md]
 #
@@ -16,7 +20,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/lib/env.sh
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//' >&2; }
 die() { echo "hop-footprint: $*" >&2; exit 2; }
 
 invocation="scripts/hop-footprint.sh $*"
