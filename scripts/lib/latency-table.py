@@ -91,11 +91,20 @@ for rate in rates:
     for kind in KINDS:
         each = "  ".join(f"{r['p50_us']:5.1f} / {r['p99_us']:5.1f}" for r in runs[rate, kind])
         print(f"{rate:>6} {kind:22} {each}")
+# The highest rate under 1%, and the highest up to which every rate is
+# (a rate can hold where a lower one did not, in another minute).
 for kind in KINDS:
     ok = [r for r in rates if results["rates"][r][kind]["miss_pct"] < 1.0]
     best = max(ok) if ok else None
+    every = None
+    for r in sorted(rates):
+        if r not in ok:
+            break
+        every = r
     results[f"highest_rate_under_1pct_misses_{kind}"] = best
-    print(f"highest rate with under 1% misses, {kind}: {best if best else 'none of ' + str(rates)} Hz")
+    results[f"every_rate_under_1pct_misses_up_to_{kind}"] = every
+    print(f"highest rate with under 1% misses, {kind}: {best if best else 'none of ' + str(rates)} Hz"
+          + (f" (every rate up to {every} Hz)" if best and every != best else ""))
 
 print("\nlockstep throughput (ticks per second; median and all runs):")
 lockstep = [("floor", "floor")]
