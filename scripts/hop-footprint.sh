@@ -45,8 +45,9 @@ rate=200 warmup=4 window=10
 duration=$((warmup + window + 3)) # the clock's run: the window, then 3 s to end cleanly
 # callgrind LOG COUNT CMD...: CMD under callgrind, counting in the window
 # (COUNT "window": its instrumentation off until the window opens) or
-# inside the function COUNT all run long (the floor's forked relays, which
-# callgrind_control cannot reach); each forked relay writes a file of its own.
+# inside the function COUNT for the whole run (the floor's forked relays,
+# which callgrind_control cannot reach); each forked relay writes a file
+# of its own.
 callgrind() {
     local log=$1 count=(--instr-atstart=no)
     [ "$2" = window ] || count=(--toggle-collect="$2")
