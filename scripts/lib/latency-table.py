@@ -103,8 +103,9 @@ for kind in KINDS:
         every = r
     results[f"highest_rate_under_1pct_misses_{kind}"] = best
     results[f"every_rate_under_1pct_misses_up_to_{kind}"] = every
+    below = f" (every rate up to {every} Hz)" if every else f" (not {min(rates)} Hz)"
     print(f"highest rate with under 1% misses, {kind}: {best if best else 'none of ' + str(rates)} Hz"
-          + (f" (every rate up to {every} Hz)" if best and every != best else ""))
+          + (below if best and every != best else ""))
 
 print("\nlockstep throughput (ticks per second; median and all runs):")
 lockstep = [("floor", "floor")]
